@@ -1,0 +1,35 @@
+# Test layout: tests/<label>/test_NAME.cpp is one GoogleTest executable, its
+# tests registered with ctest under the label <label> (unit, sim, vm, perf).
+# tests/common/*.cpp is a helper library every suite links.
+include(GoogleTest)
+file(GLOB _common CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/common/*.cpp)
+add_library(backdrive_test_common STATIC ${_common} ${CMAKE_CURRENT_SOURCE_DIR}/common/empty.cpp)
+target_include_directories(backdrive_test_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
+target_link_libraries(backdrive_test_common PUBLIC
+  backdrive::backdrive backdrive_warnings GTest::gtest GTest::gmock
+  nlohmann_json::nlohmann_json Ceres::ceres PkgConfig::LCM urdfdom::urdfdom_model yaml-cpp)
+target_compile_definitions(backdrive_test_common PUBLIC
+  BACKDRIVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  BACKDRIVE_BINARY_DIR="${PROJECT_BINARY_DIR}"
+  BACKDRIVE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+  BACKDRIVE_LCM_JAR="${LCM_JAR}")
+
+foreach(label unit sim vm perf)
+  file(GLOB _suites CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${label}/test_*.cpp)
+  foreach(src ${_suites})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE backdrive_test_common GTest::gtest_main)
+    gtest_discover_tests(${name}
+      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+      PROPERTIES LABELS ${label}
+      DISCOVERY_TIMEOUT 60)
+  endforeach()
+endforeach()
+
+# Tests that are whole programs rather than GoogleTest cases (the installed
+# package, tools' exit codes) are added by the .cmake files in this folder.
+file(GLOB _extra CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
+foreach(f ${_extra})
+  include(${f})
+endforeach()

@@ -1,0 +1,29 @@
+# Every tools/backdrive-NAME.cpp (or tools/backdrive-NAME/*.cpp) becomes the
+# executable build/bin/backdrive-NAME. tools/examples/ is built separately, as
+# a lab would build it, against the installed package (see tests/).
+add_library(backdrive_tool_deps INTERFACE)
+target_link_libraries(backdrive_tool_deps INTERFACE
+  backdrive::backdrive backdrive_warnings CLI11::CLI11 nlohmann_json::nlohmann_json
+  Ceres::ceres PkgConfig::LCM urdfdom::urdfdom_model yaml-cpp)
+target_compile_definitions(backdrive_tool_deps INTERFACE
+  BACKDRIVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  BACKDRIVE_INSTALL_ROBOTS_DIR="${CMAKE_INSTALL_FULL_DATADIR}/backdrive/robots")
+
+file(GLOB _single CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/backdrive-*.cpp)
+foreach(src ${_single})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE backdrive_tool_deps)
+  install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endforeach()
+file(GLOB _dirs LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/backdrive-*)
+foreach(dir ${_dirs})
+  if(IS_DIRECTORY ${dir})
+    get_filename_component(name ${dir} NAME)
+    file(GLOB _srcs CONFIGURE_DEPENDS ${dir}/*.cpp)
+    add_executable(${name} ${_srcs})
+    target_link_libraries(${name} PRIVATE backdrive_tool_deps)
+    install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  endif()
+endforeach()
+
