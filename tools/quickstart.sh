@@ -14,7 +14,7 @@ cd "$here"
 PACKAGES=(
   cmake ninja-build g++ pkg-config
   libeigen3-dev liburdfdom-dev libyaml-cpp-dev
-  liblcm-dev liblcm-bin liblcm-java default-jdk-headless
+  liblcm-dev liblcm-bin liblcm-java libglib2.0-dev default-jdk-headless
   libceres-dev libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev
   rt-tests
