@@ -22,11 +22,17 @@ if(Java_FOUND AND LCM_JAR AND BACKDRIVE_LCM_FILES)
   include(UseJava)
   set(_java_out ${PROJECT_BINARY_DIR}/lcmtypes/java)
   set(_jar ${PROJECT_BINARY_DIR}/lcmtypes.jar)
+  # lcm-gen writes one file per type at a known path: list them (no shell glob).
+  set(_java_sources "")
+  foreach(f ${BACKDRIVE_LCM_FILES})
+    get_filename_component(_name ${f} NAME_WE)
+    list(APPEND _java_sources backdrive_lcm/${_name}.java)
+  endforeach()
   add_custom_command(OUTPUT ${_jar}
     COMMAND ${CMAKE_COMMAND} -E rm -rf ${_java_out}
     COMMAND ${CMAKE_COMMAND} -E make_directory ${_java_out}
     COMMAND ${LCM_GEN} --java --jpath ${_java_out} ${BACKDRIVE_LCM_FILES}
-    COMMAND ${CMAKE_COMMAND} -E chdir ${_java_out} sh -c "${Java_JAVAC_EXECUTABLE} -nowarn -cp ${LCM_JAR} -d . `find . -name '*.java'`"
+    COMMAND ${CMAKE_COMMAND} -E chdir ${_java_out} ${Java_JAVAC_EXECUTABLE} -nowarn -cp ${LCM_JAR} -d . ${_java_sources}
     COMMAND ${CMAKE_COMMAND} -E chdir ${_java_out} ${Java_JAR_EXECUTABLE} cf ${_jar} .
     DEPENDS ${BACKDRIVE_LCM_FILES}
     COMMENT "lcm-gen --java: build/lcmtypes.jar for lcm-spy")
