@@ -27,6 +27,7 @@ foreach(label unit sim vm perf)
   endforeach()
 endforeach()
 
+# (tests/scripts/*.cmake are cmake -P helpers, not included.)
 # Tests that are whole programs rather than GoogleTest cases (the installed
 # package, tools' exit codes) are added by the .cmake files in this folder.
 file(GLOB _extra CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
