@@ -1,0 +1,266 @@
+#pragma once
+// The simulated plant: one rigid-body plant for every RobotModel.
+//
+// Equation of motion (000 eq. 2, 004 eq. 5), with the plant's own parameters
+// (which may differ from the controller's model, as a real robot does):
+//   s·B(q)·q̈ + s·C(q,q̇)·q̇ + f_p(q,q̇) + s·γ·g(q) = τ_motor + Jᵀ(q)·F_env
+// where s = mass_scale, γ = gravity_scale and the plant friction is
+//   f_p = friction_scale·friction(q,q̇) + b_extra∘q̇ + c_extra∘tanh(q̇/v_c).
+//
+// Actuators: the commanded torque is saturated at ±tau_max, then passes a
+// first-order current (torque) loop with time constant T:
+//   T·τ̇_motor = sat(τ_command) − τ_motor,
+// solved exactly (τ(s) = τ_c + (τ_0 − τ_c)·e^(−s/T)) inside each substep, so the
+// loop is exact for any T and τ_motor lags the command (63 % after T).
+//
+// Integration: classical RK4 on (q, q̇) plus the three work integrals, at a
+// fixed internal rate (substeps per step = ceil(dt·rate), every substep of
+// equal length dt/substeps). F_env is held constant over one step(F) call; the
+// environment-coupled overload step(τ, env, t, dt) re-evaluates the
+// environment at the start of every substep (zero-order hold at the internal
+// rate), which is what keeps stiff walls and the 20 kN/m scripted hand stable.
+//
+// Real-time: step(), state(), handle(), energies are noexcept and allocate
+// nothing (fixed-size Eigen only).
+
+#include "backdrive/hal/sim/environment.hpp"
+#include "backdrive/robots/model.hpp"
+#include "backdrive/types.hpp"
+
+#include <Eigen/Cholesky>
+#include <cmath>
+#include <limits>
+
+namespace backdrive::hal::sim {
+
+namespace detail {
+// The model's potential energy, found by ADL (Plant's member of the same name hides it).
+template <class M, class Q>
+double model_potential_energy(const M& m, const Q& q) noexcept {
+  return potential_energy(m, q);
+}
+}  // namespace detail
+
+template <int Dof>
+struct PlantParams {
+  /// Internal integration rate [Hz]; at least 10 kHz is the project's rule.
+  double internal_rate_hz = 10000.0;
+  /// First-order current loop time constant T [s]; 0 = ideal (τ_motor = command).
+  double current_loop_time_constant_s = 0.0005;
+  /// Torque saturation [N·m or N] per joint. A negative entry means "take the
+  /// model's limits.tau_peak"; +inf (or a model tau_peak <= 0) means unlimited.
+  Vector<Dof> tau_max = Vector<Dof>::Constant(-1.0);
+  /// Scales every inertial term (B, C, g): a heavier or lighter robot than modelled.
+  double mass_scale = 1.0;
+  /// Scales gravity only (1 = as modelled, 0 = gravity-free plant).
+  double gravity_scale = 1.0;
+  /// Scales the model's own friction (0 = frictionless plant).
+  double friction_scale = 1.0;
+  /// Extra viscous friction [N·m·s/rad or N·s/m] per joint.
+  Vector<Dof> extra_viscous = Vector<Dof>::Zero();
+  /// Extra Coulomb friction [N·m or N] per joint, smoothed by tanh(q̇/v_c).
+  Vector<Dof> extra_coulomb = Vector<Dof>::Zero();
+  double coulomb_velocity_scale = 1e-3;  // v_c [rad/s or m/s]
+};
+
+/// Work integrals since reset() [J]: the energy balance of the plant is
+///   E(t) − E(0) = motor − dissipated + environment.
+struct PlantWork {
+  double motor = 0.0;        // ∫ τ_motorᵀ q̇ dt
+  double environment = 0.0;  // ∫ (Jᵀ F_env)ᵀ q̇ dt = ∫ F_envᵀ ẋ dt
+  double dissipated = 0.0;   // ∫ f_pᵀ q̇ dt (>= 0 for dissipative friction)
+};
+
+template <RobotModel M>
+class Plant {
+ public:
+  static constexpr int kDof = M::kDof;
+  static constexpr int kTaskDim = M::kTaskDim;
+  using VecQ = Vector<kDof>;
+  using VecX = Vector<kTaskDim>;
+
+  Plant(const M& model, const PlantParams<kDof>& params) : model_(model), params_(params) {
+    for (int i = 0; i < kDof; ++i) {
+      double lim = params_.tau_max(i);
+      if (!(lim >= 0.0)) lim = model_.limits.tau_peak(i);  // negative or NaN: the model's
+      if (!(lim > 0.0)) lim = std::numeric_limits<double>::infinity();
+      tau_max_(i) = lim;
+    }
+    if (!(params_.internal_rate_hz > 0.0)) params_.internal_rate_hz = 10000.0;
+    if (!(params_.coulomb_velocity_scale > 0.0)) params_.coulomb_velocity_scale = 1e-3;
+    reset(JointState<kDof>{});
+  }
+
+  /// Puts the plant at `initial` with zero motor torque and zero work integrals.
+  void reset(const JointState<kDof>& initial) noexcept {
+    state_ = initial;
+    tau_motor_ = VecQ::Zero();
+    tau_target_ = VecQ::Zero();
+    work_ = PlantWork{};
+    last_force_env_world_ = VecX::Zero();
+    time_ = 0.0;
+  }
+
+  /// Advances by dt [s] with the command held and F_env (world frame, the
+  /// force the environment applies to the handle) held constant.
+  void step(const VecQ& tau_command, const VecX& force_env_world, double dt) noexcept {
+    if (!(dt > 0.0)) return;
+    const int n = substeps(dt);
+    const double h = dt / n;
+    set_command(tau_command);
+    last_force_env_world_ = force_env_world;
+    for (int i = 0; i < n; ++i) substep(force_env_world, h);
+  }
+
+  /// Advances by dt [s], asking `env` for the handle force at the start of
+  /// every substep (time t0 + i·h); t0 is the time at the start of the step.
+  template <int TaskDim>
+  void step(const VecQ& tau_command, Environment<TaskDim>& env, double t0, double dt) noexcept {
+    static_assert(TaskDim == kTaskDim, "environment and model task dimensions differ");
+    if (!(dt > 0.0)) return;
+    const int n = substeps(dt);
+    const double h = dt / n;
+    set_command(tau_command);
+    for (int i = 0; i < n; ++i) {
+      const VecX f = env.force_world(t0 + i * h, handle());
+      last_force_env_world_ = f;
+      substep(f, h);
+    }
+  }
+
+  /// Disabled amplifier: τ_motor drops to zero at once and commands are ignored.
+  void set_amplifier_enabled(bool enabled) noexcept {
+    enabled_ = enabled;
+    if (!enabled_) {
+      tau_motor_ = VecQ::Zero();
+      tau_target_ = VecQ::Zero();
+    }
+  }
+  bool amplifier_enabled() const noexcept { return enabled_; }
+
+  const JointState<kDof>& state() const noexcept { return state_; }
+  /// Actual actuator torque (output of the current loop) [N·m or N].
+  VecQ motor_torque() const noexcept { return tau_motor_; }
+  /// Saturated command the current loop is tracking.
+  VecQ saturated_command() const noexcept { return tau_target_; }
+  const VecQ& torque_limit() const noexcept { return tau_max_; }
+  /// Handle position (forward kinematics) and velocity J(q)·q̇, world frame.
+  TaskState<kTaskDim> handle() const noexcept {
+    TaskState<kTaskDim> x;
+    x.position = forward_kinematics(model_, state_.position);
+    x.velocity = jacobian(model_, state_.position) * state_.velocity;
+    return x;
+  }
+  /// The environment force applied during the last substep [N, world].
+  const VecX& last_force_env_world() const noexcept { return last_force_env_world_; }
+  /// Simulated time since reset [s].
+  double time() const noexcept { return time_; }
+
+  // --- energy bookkeeping
+  double kinetic_energy() const noexcept {
+    return 0.5 * params_.mass_scale * state_.velocity.dot(mass_matrix(model_, state_.position) * state_.velocity);
+  }
+  double potential_energy() const noexcept {
+    return params_.mass_scale * params_.gravity_scale * detail::model_potential_energy(model_, state_.position);
+  }
+  double total_energy() const noexcept { return kinetic_energy() + potential_energy(); }
+  const PlantWork& work() const noexcept { return work_; }
+
+  /// Plant friction f_p(q, q̇) (model friction scaled plus the extra terms).
+  VecQ plant_friction(const VecQ& q, const VecQ& qd) const noexcept {
+    VecQ f = params_.friction_scale * friction(model_, q, qd);
+    for (int i = 0; i < kDof; ++i) {
+      f(i) += params_.extra_viscous(i) * qd(i) +
+              params_.extra_coulomb(i) * std::tanh(qd(i) / params_.coulomb_velocity_scale);
+    }
+    return f;
+  }
+
+  int substeps(double dt) const noexcept {
+    const double n = std::ceil(dt * params_.internal_rate_hz - 1e-9);
+    return n < 1.0 ? 1 : static_cast<int>(n);
+  }
+  const M& model() const noexcept { return model_; }
+  const PlantParams<kDof>& params() const noexcept { return params_; }
+
+ private:
+  struct Deriv {
+    VecQ qd;
+    VecQ qdd;
+    double p_motor;
+    double p_env;
+    double p_fric;
+  };
+
+  void set_command(const VecQ& tau_command) noexcept {
+    if (!enabled_) {
+      tau_target_ = VecQ::Zero();
+      tau_motor_ = VecQ::Zero();
+      return;
+    }
+    for (int i = 0; i < kDof; ++i) {
+      double c = tau_command(i);
+      if (!std::isfinite(c)) c = 0.0;  // a non-finite command never reaches the motor
+      tau_target_(i) = c > tau_max_(i) ? tau_max_(i) : (c < -tau_max_(i) ? -tau_max_(i) : c);
+    }
+  }
+
+  // Current loop, exact: torque at time s into a substep that started at tau0.
+  VecQ motor_torque_at(const VecQ& tau0, double s) const noexcept {
+    const double T = params_.current_loop_time_constant_s;
+    if (!(T > 0.0)) return tau_target_;
+    const double a = std::exp(-s / T);
+    return tau_target_ + (tau0 - tau_target_) * a;
+  }
+
+  Deriv deriv(const VecQ& q, const VecQ& qd, const VecQ& tau, const VecX& f_env) const noexcept {
+    const double s = params_.mass_scale;
+    const Matrix<kDof> B = s * mass_matrix(model_, q);
+    const VecQ tau_env = jacobian(model_, q).transpose() * f_env;
+    const VecQ fric = plant_friction(q, qd);
+    const VecQ rhs = tau + tau_env - s * coriolis(model_, q, qd) - fric -
+                     s * params_.gravity_scale * gravity(model_, q);
+    Deriv d;
+    d.qd = qd;
+    d.qdd = B.ldlt().solve(rhs);
+    d.p_motor = tau.dot(qd);
+    d.p_env = tau_env.dot(qd);
+    d.p_fric = fric.dot(qd);
+    return d;
+  }
+
+  void substep(const VecX& f_env, double h) noexcept {
+    const VecQ q0 = state_.position;
+    const VecQ v0 = state_.velocity;
+    const VecQ tau0 = tau_motor_;
+    const VecQ tau_mid = motor_torque_at(tau0, 0.5 * h);
+    const VecQ tau_end = motor_torque_at(tau0, h);
+    const VecQ tau_start = motor_torque_at(tau0, 0.0);
+
+    const Deriv k1 = deriv(q0, v0, tau_start, f_env);
+    const Deriv k2 = deriv(q0 + 0.5 * h * k1.qd, v0 + 0.5 * h * k1.qdd, tau_mid, f_env);
+    const Deriv k3 = deriv(q0 + 0.5 * h * k2.qd, v0 + 0.5 * h * k2.qdd, tau_mid, f_env);
+    const Deriv k4 = deriv(q0 + h * k3.qd, v0 + h * k3.qdd, tau_end, f_env);
+    const double w = h / 6.0;
+    state_.position = q0 + w * (k1.qd + 2.0 * k2.qd + 2.0 * k3.qd + k4.qd);
+    state_.velocity = v0 + w * (k1.qdd + 2.0 * k2.qdd + 2.0 * k3.qdd + k4.qdd);
+    work_.motor += w * (k1.p_motor + 2.0 * k2.p_motor + 2.0 * k3.p_motor + k4.p_motor);
+    work_.environment += w * (k1.p_env + 2.0 * k2.p_env + 2.0 * k3.p_env + k4.p_env);
+    work_.dissipated += w * (k1.p_fric + 2.0 * k2.p_fric + 2.0 * k3.p_fric + k4.p_fric);
+    tau_motor_ = tau_end;
+    time_ += h;
+  }
+
+  M model_;
+  PlantParams<kDof> params_;
+  VecQ tau_max_ = VecQ::Zero();
+  JointState<kDof> state_;
+  VecQ tau_motor_ = VecQ::Zero();
+  VecQ tau_target_ = VecQ::Zero();
+  VecX last_force_env_world_ = VecX::Zero();
+  PlantWork work_;
+  double time_ = 0.0;
+  bool enabled_ = true;
+};
+
+}  // namespace backdrive::hal::sim
