@@ -1,0 +1,168 @@
+#include "backdrive/runtime/realtime.hpp"
+
+#include <atomic>
+#include <cerrno>
+#include <csignal>
+#include <cstring>
+#include <stdexcept>
+
+#include <pthread.h>
+#include <sched.h>
+#include <sys/mman.h>
+#include <time.h>
+
+namespace backdrive::runtime {
+
+std::int64_t monotonic_ns() noexcept {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+std::int64_t realtime_offset_ns() noexcept {
+  timespec a{};
+  timespec r{};
+  timespec b{};
+  clock_gettime(CLOCK_MONOTONIC, &a);
+  clock_gettime(CLOCK_REALTIME, &r);
+  clock_gettime(CLOCK_MONOTONIC, &b);
+  const std::int64_t mono = (static_cast<std::int64_t>(a.tv_sec) * 1'000'000'000 + a.tv_nsec +
+                             static_cast<std::int64_t>(b.tv_sec) * 1'000'000'000 + b.tv_nsec) / 2;
+  return static_cast<std::int64_t>(r.tv_sec) * 1'000'000'000 + r.tv_nsec - mono;
+}
+
+void sleep_until_ns(std::int64_t deadline_ns) noexcept {
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(deadline_ns / 1'000'000'000);
+  ts.tv_nsec = static_cast<long>(deadline_ns % 1'000'000'000);
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
+
+std::string RealtimeReport::warning_line() const {
+  if (problems.empty()) return {};
+  return "backdrive: warning: real-time setup refused (" + problems +
+         "); running best effort with default scheduling, latency figures will show it";
+}
+
+bool lock_process_memory(std::string* why) {
+  if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) return true;
+  if (why != nullptr) *why = std::strerror(errno);
+  return false;
+}
+
+namespace {
+void append(std::string& s, const std::string& what) {
+  if (!s.empty()) s += "; ";
+  s += what;
+}
+
+int pick_cpu(int requested) {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof(set), &set) != 0) return requested < 0 ? 0 : requested;
+  if (requested >= 0) return requested;
+  int last = 0;
+  for (int i = 0; i < CPU_SETSIZE; ++i) {
+    if (CPU_ISSET(i, &set)) last = i;
+  }
+  return last;
+}
+}  // namespace
+
+std::uint64_t start_thread(const char* name, void* (*fn)(void*), void* arg,
+                           const RealtimeRequest& request, RealtimeReport* report) {
+  RealtimeReport local;
+  RealtimeReport& rep = report != nullptr ? *report : local;
+  rep.requested = request.enable;
+  pthread_t thread{};
+  int rc = -1;
+  if (request.enable) {
+    pthread_attr_t attr;
+    pthread_attr_init(&attr);
+    pthread_attr_setinheritsched(&attr, PTHREAD_EXPLICIT_SCHED);
+    pthread_attr_setschedpolicy(&attr, SCHED_FIFO);
+    sched_param sp{};
+    sp.sched_priority = request.priority;
+    pthread_attr_setschedparam(&attr, &sp);
+    const int cpu = pick_cpu(request.cpu);
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(cpu, &set);
+    pthread_attr_setaffinity_np(&attr, sizeof(set), &set);
+    rc = pthread_create(&thread, &attr, fn, arg);
+    pthread_attr_destroy(&attr);
+    if (rc == 0) {
+      rep.fifo = true;
+      rep.priority = request.priority;
+      rep.affinity = true;
+      rep.cpu = cpu;
+    } else {
+      append(rep.problems, "SCHED_FIFO priority " + std::to_string(request.priority) + " on CPU " +
+                               std::to_string(cpu) + ": " + std::strerror(rc));
+      // Best effort: default scheduling, but still try the affinity alone.
+      pthread_attr_t attr2;
+      pthread_attr_init(&attr2);
+      pthread_attr_setaffinity_np(&attr2, sizeof(set), &set);
+      rc = pthread_create(&thread, &attr2, fn, arg);
+      pthread_attr_destroy(&attr2);
+      if (rc == 0) {
+        rep.affinity = true;
+        rep.cpu = cpu;
+      }
+    }
+  }
+  if (rc != 0) {
+    rc = pthread_create(&thread, nullptr, fn, arg);
+    if (rc != 0) throw std::runtime_error(std::string("cannot start thread ") + name + ": " + std::strerror(rc));
+  }
+  pthread_setname_np(thread, name);
+  return static_cast<std::uint64_t>(thread);
+}
+
+void join_thread(std::uint64_t thread) { pthread_join(static_cast<pthread_t>(thread), nullptr); }
+
+namespace {
+sigset_t stop_set() noexcept {
+  sigset_t s;
+  sigemptyset(&s);
+  sigaddset(&s, SIGINT);
+  sigaddset(&s, SIGTERM);
+  return s;
+}
+std::atomic<int> g_pending{0};
+static_assert(std::atomic<int>::is_always_lock_free);
+struct sigaction g_old_int {};
+struct sigaction g_old_term {};
+
+extern "C" void on_stop_signal(int signo) {
+  int expected = 0;
+  g_pending.compare_exchange_strong(expected, signo);
+}
+}  // namespace
+
+void block_stop_signals() noexcept {
+  const sigset_t s = stop_set();
+  pthread_sigmask(SIG_BLOCK, &s, nullptr);
+}
+void unblock_stop_signals() noexcept {
+  const sigset_t s = stop_set();
+  pthread_sigmask(SIG_UNBLOCK, &s, nullptr);
+}
+
+StopSignalLatch::StopSignalLatch() {
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESTART;
+  sigaction(SIGINT, &sa, &g_old_int);
+  sigaction(SIGTERM, &sa, &g_old_term);
+}
+StopSignalLatch::~StopSignalLatch() {
+  sigaction(SIGINT, &g_old_int, nullptr);
+  sigaction(SIGTERM, &g_old_term, nullptr);
+}
+int StopSignalLatch::pending() noexcept { return g_pending.load(std::memory_order_relaxed); }
+void StopSignalLatch::clear() noexcept { g_pending.store(0, std::memory_order_relaxed); }
+
+}  // namespace backdrive::runtime
