@@ -39,6 +39,10 @@ class Environment {
     (void)target_world;
     (void)t;
   }
+  /// True when force_world is a pure function of (t, handle) with no state to
+  /// advance: the plant may then evaluate it at its RK4 stages (several calls
+  /// per substep, at non-decreasing times).
+  virtual bool stateless() const noexcept { return false; }
   /// Energy stored in the environment's springs and masses [J] (0 for none).
   virtual double stored_energy() const noexcept { return 0.0; }
   virtual const char* name() const noexcept = 0;
@@ -99,6 +103,7 @@ class FreeSpace final : public Environment<TaskDim> {
  public:
   using VecX = Vector<TaskDim>;
   VecX force_world(double, const TaskState<TaskDim>&) noexcept override { return VecX::Zero(); }
+  bool stateless() const noexcept override { return true; }
   const char* name() const noexcept override { return "none"; }
 };
 
@@ -134,6 +139,7 @@ class SpringDamperWall final : public Environment<TaskDim> {
     const double push = p_.stiffness * depth_ - p_.damping * h.velocity.dot(p_.normal);
     return push > 0.0 ? VecX(p_.normal * push) : VecX::Zero();
   }
+  bool stateless() const noexcept override { return true; }
   double stored_energy() const noexcept override { return 0.5 * p_.stiffness * depth_ * depth_; }
   /// Penetration depth at the last call [m] (0 when outside).
   double penetration() const noexcept { return depth_; }
@@ -454,6 +460,7 @@ class ScriptedHand final : public Environment<TaskDim> {
     last_force_ = p_.stiffness * stretch_ + p_.damping * (s.velocity - h.velocity);
     return last_force_;
   }
+  bool stateless() const noexcept override { return true; }
   double stored_energy() const noexcept override { return 0.5 * p_.stiffness * stretch_.squaredNorm(); }
   /// Force applied to the handle at the last call [N, world].
   const VecX& last_force_world() const noexcept { return last_force_; }

@@ -18,7 +18,9 @@
 // equal length dt/substeps). F_env is held constant over one step(F) call; the
 // environment-coupled overload step(τ, env, t, dt) re-evaluates the
 // environment at the start of every substep (zero-order hold at the internal
-// rate), which is what keeps stiff walls and the 20 kN/m scripted hand stable.
+// rate) for environments with their own state, and at every RK4 stage for
+// stateless ones (wall, scripted hand), which keeps stiff contacts (100 kN/m
+// walls, the 20 kN/m scripted hand) energy-consistent.
 //
 // Real-time: step(), state(), handle(), energies are noexcept and allocate
 // nothing (fixed-size Eigen only).
@@ -109,11 +111,17 @@ class Plant {
     const double h = dt / n;
     set_command(tau_command);
     last_force_env_world_ = force_env_world;
-    for (int i = 0; i < n; ++i) substep(force_env_world, h);
+    for (int i = 0; i < n; ++i) {
+      substep([&force_env_world](double, const VecQ&, const VecQ&) { return force_env_world; }, time_, h);
+    }
   }
 
-  /// Advances by dt [s], asking `env` for the handle force at the start of
-  /// every substep (time t0 + i·h); t0 is the time at the start of the step.
+  /// Advances by dt [s] coupled to `env`; t0 is the time at the start of the
+  /// step. A stateless environment (env.stateless(): free space, wall, scripted
+  /// hand) is evaluated at every RK4 stage, so the coupling is part of the
+  /// 4th-order integration and stiff contacts neither gain nor lose energy;
+  /// an environment with its own state (passive arm, patient) is asked once at
+  /// the start of every substep (zero-order hold at the internal rate).
   template <int TaskDim>
   void step(const VecQ& tau_command, Environment<TaskDim>& env, double t0, double dt) noexcept {
     static_assert(TaskDim == kTaskDim, "environment and model task dimensions differ");
@@ -121,10 +129,21 @@ class Plant {
     const int n = substeps(dt);
     const double h = dt / n;
     set_command(tau_command);
-    for (int i = 0; i < n; ++i) {
-      const VecX f = env.force_world(t0 + i * h, handle());
-      last_force_env_world_ = f;
-      substep(f, h);
+    if (env.stateless()) {
+      auto force = [&env, this](double t, const VecQ& q, const VecQ& qd) {
+        TaskState<kTaskDim> x;
+        x.position = forward_kinematics(model_, q);
+        x.velocity = jacobian(model_, q) * qd;
+        return VecX(env.force_world(t, x));
+      };
+      for (int i = 0; i < n; ++i) substep(force, t0 + i * h, h);
+      last_force_env_world_ = env.force_world(t0 + dt, handle());  // at the final state
+    } else {
+      for (int i = 0; i < n; ++i) {
+        const VecX f = env.force_world(t0 + i * h, handle());
+        last_force_env_world_ = f;
+        substep([&f](double, const VecQ&, const VecQ&) { return f; }, t0 + i * h, h);
+      }
     }
   }
 
@@ -229,18 +248,22 @@ class Plant {
     return d;
   }
 
-  void substep(const VecX& f_env, double h) noexcept {
+  template <class ForceFn>
+  void substep(ForceFn&& force, double t, double h) noexcept {
     const VecQ q0 = state_.position;
     const VecQ v0 = state_.velocity;
     const VecQ tau0 = tau_motor_;
+    const VecQ tau_start = motor_torque_at(tau0, 0.0);
     const VecQ tau_mid = motor_torque_at(tau0, 0.5 * h);
     const VecQ tau_end = motor_torque_at(tau0, h);
-    const VecQ tau_start = motor_torque_at(tau0, 0.0);
 
-    const Deriv k1 = deriv(q0, v0, tau_start, f_env);
-    const Deriv k2 = deriv(q0 + 0.5 * h * k1.qd, v0 + 0.5 * h * k1.qdd, tau_mid, f_env);
-    const Deriv k3 = deriv(q0 + 0.5 * h * k2.qd, v0 + 0.5 * h * k2.qdd, tau_mid, f_env);
-    const Deriv k4 = deriv(q0 + h * k3.qd, v0 + h * k3.qdd, tau_end, f_env);
+    const Deriv k1 = deriv(q0, v0, tau_start, force(t, q0, v0));
+    const VecQ q2 = q0 + 0.5 * h * k1.qd, v2 = v0 + 0.5 * h * k1.qdd;
+    const Deriv k2 = deriv(q2, v2, tau_mid, force(t + 0.5 * h, q2, v2));
+    const VecQ q3 = q0 + 0.5 * h * k2.qd, v3 = v0 + 0.5 * h * k2.qdd;
+    const Deriv k3 = deriv(q3, v3, tau_mid, force(t + 0.5 * h, q3, v3));
+    const VecQ q4 = q0 + h * k3.qd, v4 = v0 + h * k3.qdd;
+    const Deriv k4 = deriv(q4, v4, tau_end, force(t + h, q4, v4));
     const double w = h / 6.0;
     state_.position = q0 + w * (k1.qd + 2.0 * k2.qd + 2.0 * k3.qd + k4.qd);
     state_.velocity = v0 + w * (k1.qdd + 2.0 * k2.qdd + 2.0 * k3.qdd + k4.qdd);
