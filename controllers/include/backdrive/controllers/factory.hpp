@@ -1,9 +1,20 @@
 #pragma once
 // Build a law by name from the `controller:` section of a robot yaml.
-// Names: "simple" (Cartesian simple impedance), "joint" (joint-space simple impedance).
+// Names: "simple" (Cartesian simple impedance, 000 eq. 3), "joint" (joint-space
+// simple impedance), "force-feedback" (000 eq. 5-7), "nac" (natural admittance).
 // Each law added to controllers/ registers its name here.
+//
+// make_controller wraps every law in the passivity layer (passivity.hpp), so the
+// observer's energy is in every ControlOutput; the passivity controller acts only
+// when `controller: passivity: controller: 1`. make_supervised additionally wraps
+// the result in the safety supervisor (safety_supervisor.hpp) with the limits of
+// the model and the `controller: safety:` overrides.
 
 #include "backdrive/controllers/controller_config.hpp"
+#include "backdrive/controllers/force_feedback_impedance.hpp"
+#include "backdrive/controllers/natural_admittance.hpp"
+#include "backdrive/controllers/passivity.hpp"
+#include "backdrive/controllers/safety_supervisor.hpp"
 #include "backdrive/controllers/simple_impedance.hpp"
 
 #include <memory>
@@ -12,16 +23,14 @@
 
 namespace backdrive::controllers {
 
-inline std::vector<std::string> controller_names() { return {"simple", "joint"}; }
+inline std::vector<std::string> controller_names() { return {"simple", "joint", "force-feedback", "nac"}; }
 
-/// Throws ConfigError for an unknown name or invalid parameters.
+/// The bare law (no passivity layer). Throws ConfigError for an unknown name or invalid parameters.
 template <RobotModel M>
-std::unique_ptr<Controller<M::kDof, M::kTaskDim>> make_controller(const std::string& name,
-                                                                 const ControllerConfig& cfg,
-                                                                 const M& model) {
+std::unique_ptr<Controller<M::kDof, M::kTaskDim>> make_law(const std::string& name, const ControllerConfig& cfg,
+                                                          const M& model) {
   if (name == "simple") {
-    return std::make_unique<CartesianImpedance<M>>(model,
-                                                   CartesianImpedance<M>::Params::from_config(cfg));
+    return std::make_unique<CartesianImpedance<M>>(model, CartesianImpedance<M>::Params::from_config(cfg));
   }
   if (name == "joint") {
     typename JointImpedance<M>::Params p;
@@ -35,9 +44,32 @@ std::unique_ptr<Controller<M::kDof, M::kTaskDim>> make_controller(const std::str
       throw ConfigError(cfg.file, "controller.joint." + e.element(), e.problem());
     }
   }
+  if (name == "force-feedback") {
+    return std::make_unique<ForceFeedbackImpedance<M>>(model,
+                                                       ForceFeedbackImpedance<M>::Params::from_config(cfg));
+  }
+  if (name == "nac") {
+    return std::make_unique<NaturalAdmittance<M>>(model, NaturalAdmittance<M>::Params::from_config(cfg));
+  }
   std::string known;
   for (const auto& n : controller_names()) known += (known.empty() ? "" : ", ") + n;
   throw ConfigError(cfg.file, "controller.name", "unknown controller '" + name + "' (known: " + known + ")");
+}
+
+/// The law wrapped in the passivity layer (observer always; controller if configured).
+template <RobotModel M>
+std::unique_ptr<Controller<M::kDof, M::kTaskDim>> make_controller(const std::string& name,
+                                                                 const ControllerConfig& cfg,
+                                                                 const M& model) {
+  return std::make_unique<PassivityLayer<M>>(model, make_law(name, cfg, model), PassivityParams::from_config(cfg));
+}
+
+/// make_controller wrapped in the safety supervisor (limits from the model, then `controller: safety:`).
+template <RobotModel M>
+std::unique_ptr<SafetySupervisor<M>> make_supervised(const std::string& name, const ControllerConfig& cfg,
+                                                     const M& model) {
+  return std::make_unique<SafetySupervisor<M>>(model, make_controller(name, cfg, model),
+                                               SafetyParams<M::kDof, M::kTaskDim>::from_config(cfg, model));
 }
 
 }  // namespace backdrive::controllers

@@ -10,6 +10,8 @@
 #include "backdrive/controllers/controller_config.hpp"
 #include "backdrive/robots/model.hpp"
 
+#include <Eigen/LU>
+#include <Eigen/QR>
 #include <cmath>
 #include <string>
 
@@ -130,7 +132,11 @@ class JointImpedance final : public Controller<M::kDof, M::kTaskDim> {
     const Vector<kDof> q_ref = ik.ok ? ik.q : in.joint.position;
     Vector<kDof> qd_ref = Vector<kDof>::Zero();
     if (ik.ok && !singularity(model_, q_ref).singular) {
-      qd_ref = jacobian(model_, q_ref).completeOrthogonalDecomposition().solve(in.xd_ref);
+      if constexpr (kDof == M::kTaskDim && kDof <= 4) {
+        qd_ref = jacobian(model_, q_ref).inverse() * in.xd_ref;  // closed-form fixed-size inverse
+      } else {
+        qd_ref = jacobian(model_, q_ref).completeOrthogonalDecomposition().solve(in.xd_ref);
+      }
     }
     out.tau_joint = params_.stiffness.cwiseProduct(q_ref - in.joint.position) +   // 000 eq. (3)
                     params_.damping.cwiseProduct(qd_ref - in.joint.velocity);

@@ -1,0 +1,104 @@
+#pragma once
+// Force-feedback impedance control (000 eq. 5-7).
+//
+//   F_pd = −K(x − x₀) − B(ẋ − ẋ₀)                    000 eq. (5), task space
+//   F_a  = F_pd + K_f (F_pd + F_e)                   the law that yields 000 eq. (7)
+//   τ    = Jᵀ(q) F_a  [+ g(q) when gravity_compensation]
+//
+// Substituted into 000 eq. (4), M z̈ + F_f + m g = F_a + F_e, this gives
+//   M z̈/(1+K_f) + F_f/(1+K_f) + m g/(1+K_f) + B(ż − ż₀) + K(z − z₀) = F_e   000 eq. (7)
+// so the mass, friction and gravity the hand feels are divided by 1 + K_f while
+// the stiffness and damping are the commanded K and B.
+//
+// 000 prints eq. (6) as F_a = K_f (F_pd + F_e). That law does not give eq. (7):
+// it gives M z̈/(1+K_f) + ... + (K_f/(1+K_f))·(B(ż−ż₀) + K(z−z₀)) = F_e, i.e. the
+// rendered stiffness and damping shrink by K_f/(1+K_f) (5/6 at K_f = 5). The
+// project implements the feed-forward form above, which is what eq. (7) and
+// the paper's text (a simple impedance controller "augmented with" a
+// proportional force loop) describe; test_ctl_force_feedback pins the choice.
+//
+// F_e is ControlInput::force_world, the force the environment (the hand)
+// applies to the handle. It passes a first-order low-pass (cutoff
+// force_cutoff_hz, 0 = none) before the force loop, because the loop gain K_f
+// multiplies the sensor's noise.
+//
+// Passivity: on a rigid plant the law is passive (apparent mass M/(1+K_f) > 0);
+// with a compliant transmission between actuator and sensor it is passive only
+// for K_f ≤ m₁/m₂ (Colgate; docs/controllers/force_feedback.md). Wrap it in the
+// passivity layer (passivity.hpp) where the environment can be stiff.
+
+#include "backdrive/controller.hpp"
+#include "backdrive/controllers/law_support.hpp"
+#include "backdrive/robots/model.hpp"
+
+namespace backdrive::controllers {
+
+template <RobotModel M>
+class ForceFeedbackImpedance final : public Controller<M::kDof, M::kTaskDim> {
+ public:
+  static constexpr int kDof = M::kDof;
+  static constexpr int kTask = M::kTaskDim;
+  static constexpr const char* kName = "force-feedback";
+  using Base = Controller<kDof, kTask>;
+  using typename Base::Input;
+  using typename Base::Output;
+
+  struct Params {
+    Vector<kTask> stiffness = Vector<kTask>::Constant(100.0);  // K [N/m]
+    Vector<kTask> damping = Vector<kTask>::Constant(10.0);     // B [N·s/m]
+    double force_gain = 5.0;                                   // K_f [-] (000: 5)
+    double force_cutoff_hz = 50.0;                             // F_e low-pass, 0 = none
+    bool gravity_compensation = false;                         // eq. (7) divides gravity instead
+
+    void validate() const {
+      detail::check_range_each<kTask>(stiffness, "force-feedback", "stiffness", 0.0, 1e6);
+      detail::check_range_each<kTask>(damping, "force-feedback", "damping", 0.0, 1e5);
+      detail::check_range(force_gain, "force-feedback", "force_gain", 0.0, 100.0);
+      detail::check_range(force_cutoff_hz, "force-feedback", "force_cutoff_hz", 0.0, 1e5);
+    }
+    static Params from_config(const ControllerConfig& cfg) {
+      Params p;
+      const char* law = "force-feedback";
+      p.stiffness = detail::read_vector<kTask>(cfg, law, "stiffness", p.stiffness);
+      p.damping = detail::read_vector<kTask>(cfg, law, "damping", p.damping);
+      p.force_gain = detail::read_scalar(cfg, law, "force_gain", p.force_gain);
+      p.force_cutoff_hz = detail::read_scalar(cfg, law, "force_cutoff_hz", p.force_cutoff_hz);
+      p.gravity_compensation = detail::read_scalar(cfg, law, "gravity_compensation", 0.0) != 0.0;
+      detail::validate_for_file(p, cfg, law);
+      return p;
+    }
+  };
+
+  ForceFeedbackImpedance(const M& model, const Params& params) : model_(model), params_(params) {
+    params_.validate();
+    filter_.set_cutoff(params_.force_cutoff_hz);
+  }
+
+  void reset(const Input& first) noexcept override { filter_.reset(first.force_world); }
+
+  Output update(const Input& in, Seconds dt) noexcept override {
+    Output out;
+    const Vector<kTask>& f_e = filter_.update(in.force_world, dt.count());
+    // 000 eq. (5)
+    const Vector<kTask> f_pd = params_.stiffness.cwiseProduct(in.x_ref - in.task.position) +
+                               params_.damping.cwiseProduct(in.xd_ref - in.task.velocity);
+    // The law that yields 000 eq. (7) (eq. (6) as printed omits the leading F_pd).
+    const Vector<kTask> f_a = f_pd + params_.force_gain * (f_pd + f_e);
+    out.tau_joint.noalias() = jacobian(model_, in.joint.position).transpose() * f_a;
+    if (params_.gravity_compensation) out.tau_joint += gravity(model_, in.joint.position);
+    out.x_ref = in.x_ref;
+    out.stiffness = params_.stiffness;
+    return out;
+  }
+
+  const Params& params() const noexcept { return params_; }
+  /// The filtered F_e used in the last update [N, world].
+  const Vector<kTask>& filtered_force() const noexcept { return filter_.value(); }
+
+ private:
+  M model_;
+  Params params_;
+  LowPass<kTask> filter_;
+};
+
+}  // namespace backdrive::controllers
