@@ -27,3 +27,13 @@ foreach(dir ${_dirs})
   endif()
 endforeach()
 
+
+# Google Benchmark suites: tools/bench/bench_NAME.cpp -> build/bin/bench_NAME.
+if(BACKDRIVE_BUILD_BENCHMARKS)
+  file(GLOB _benches CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/bench_*.cpp)
+  foreach(src ${_benches})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE backdrive_tool_deps benchmark::benchmark)
+  endforeach()
+endif()
