@@ -1,0 +1,219 @@
+// The `sim:` yaml section: defaults, a full section, and every kind of bad input
+// refused with a ConfigError that names the file and the element.
+
+#include "backdrive/hal/sim/sim_config.hpp"
+#include "backdrive/hal/sim/sim_factory.hpp"
+#include "../sim/test_sim_models.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+namespace {
+
+using backdrive::ConfigError;
+using backdrive::Vector2;
+using namespace backdrive::hal::sim;
+
+// Expects `f` to throw a ConfigError whose element contains `element`.
+template <class F>
+void expect_config_error(F&& f, const std::string& element, const std::string& problem_part = "") {
+  try {
+    f();
+    ADD_FAILURE() << "no ConfigError for " << element;
+  } catch (const ConfigError& e) {
+    EXPECT_NE(e.element().find(element), std::string::npos) << "element '" << e.element() << "', wanted " << element;
+    EXPECT_NE(std::string(e.what()).find("test.yaml"), std::string::npos) << e.what();
+    if (!problem_part.empty()) {
+      EXPECT_NE(e.problem().find(problem_part), std::string::npos) << e.problem();
+    }
+  }
+}
+
+SimConfig parse(const std::string& text) { return parse_sim_config(text, "test.yaml"); }
+
+TEST(SimConfig, AbsentSectionGivesDefaults) {
+  const SimConfig c = parse("robot:\n  name: x\n");
+  EXPECT_FALSE(c.present);
+  EXPECT_EQ(c.seed, 1u);
+  EXPECT_EQ(c.internal_rate_hz, 10000.0);
+  EXPECT_EQ(c.latency_ticks, 1);
+  EXPECT_EQ(c.environment.type, "none");
+  EXPECT_TRUE(c.faults.empty());
+  const auto p = make_sim_device_params(c, simtest::TwoLink{});
+  EXPECT_EQ(p.encoder.quantum, Vector2::Zero());
+  EXPECT_EQ(p.plant.tau_max, Vector2::Constant(-1.0));  // the model's limits
+  EXPECT_STREQ(make_environment<2>(c)->name(), "none");
+}
+
+TEST(SimConfig, FullSection) {
+  const SimConfig c = parse(R"(
+sim:
+  seed: 42
+  internal_rate_hz: 20000
+  current_loop_time_constant_s: 0.001
+  latency_ticks: 2
+  measurement_delay_ticks: 1
+  initial_handle_position: [0.3, 0.4]
+  plant:
+    mass_scale: 1.2
+    friction_scale: 0.5
+    extra_viscous: [0.1, 0.2]
+    extra_coulomb: 0.05
+    tau_max: [8, 9]
+  encoder:
+    counts_per_rev: [4096, 0]
+    counts_per_metre: [0, 100000]
+    measure_velocity: true
+    velocity_noise_std: 0.01
+  ft_sensor:
+    noise_std_N: 0.1
+    bias_N: [0.5, -0.5]
+    bandwidth_hz: 300
+    saturation_N: 150
+    yaw_deg: 90
+  environment:
+    type: patient
+    strength_N: 25
+    onset_delay_s: 0.3
+    tremor_amplitude_N: 0.8
+  faults:
+    - {kind: encoder_dropout, t_start: 1.0, t_end: 1.1, joint: 0}
+    - {kind: force_spike, t_start: 2.0, duration: 0.01, axis: 1, value: 60}
+    - {kind: missed_tick, t_start: 3.0}
+    - {kind: estop, t_start: 4.0, t_end: 4.5}
+)");
+  EXPECT_TRUE(c.present);
+  EXPECT_EQ(c.seed, 42u);
+  EXPECT_EQ(c.internal_rate_hz, 20000.0);
+  EXPECT_EQ(c.latency_ticks, 2);
+  EXPECT_EQ(c.measurement_delay_ticks, 1);
+  ASSERT_EQ(c.faults.size(), 4u);
+  EXPECT_EQ(c.faults[1].kind, FaultKind::kForceSpike);
+  EXPECT_EQ(c.faults[1].joint, 1);
+  EXPECT_DOUBLE_EQ(c.faults[1].t_end, 2.01);
+  EXPECT_EQ(c.faults[2].t_end, c.faults[2].t_start);  // one tick
+  EXPECT_EQ(c.environment.type, "patient");
+
+  simtest::TwoLink model;
+  const auto p = make_sim_device_params(c, model);
+  EXPECT_EQ(p.seed, 42u);
+  EXPECT_EQ(p.plant.mass_scale, 1.2);
+  EXPECT_EQ(p.plant.extra_coulomb, Vector2(0.05, 0.05));  // scalar broadcast
+  EXPECT_EQ(p.plant.tau_max, Vector2(8.0, 9.0));
+  EXPECT_DOUBLE_EQ(p.encoder.quantum(0), 2.0 * 3.141592653589793 / 4096.0);
+  EXPECT_DOUBLE_EQ(p.encoder.quantum(1), 1e-5);
+  EXPECT_TRUE(p.encoder.measure_velocity);
+  EXPECT_NEAR(p.force_sensor.rotation_world_sensor(1, 0), 1.0, 1e-12);
+  EXPECT_EQ(p.force_sensor.saturation_N, 150.0);
+  EXPECT_NEAR((forward_kinematics(model, p.initial_state.position) - Vector2(0.3, 0.4)).norm(), 0.0, 1e-12);
+  auto env = make_environment<2>(c);
+  auto* patient = dynamic_cast<ActivePatient<2>*>(env.get());
+  ASSERT_NE(patient, nullptr);
+  EXPECT_EQ(patient->params().strength_N, 25.0);
+  EXPECT_EQ(patient->params().movement_duration_s, 1.5);  // default
+  auto dev = make_sim_device(model, c);
+  EXPECT_EQ(dev->configure(), backdrive::hal::Status::kOk);
+}
+
+TEST(SimConfig, EnvironmentTypes) {
+  auto wall = make_environment<2>(parse(
+      "sim:\n  environment: {type: wall, position: [0.5, 0], normal: [-1, 0], stiffness: 30000, damping: 10}\n"));
+  EXPECT_STREQ(wall->name(), "wall");
+  EXPECT_NEAR(wall->force_world(0.0, {Vector2(0.51, 0.0), Vector2::Zero()})(0), -300.0, 1e-9);
+  auto arm = make_environment<2>(parse("sim:\n  environment: {type: passive_arm, mass: 3, rest_position: [0, 0.4]}\n"));
+  EXPECT_STREQ(arm->name(), "passive_arm");
+  auto hand = make_environment<2>(parse(R"(
+sim:
+  environment:
+    type: scripted_hand
+    stiffness: 20000
+    waypoints: [[0, 0, 0.4], [1, 0.1, 0.4]]
+)"));
+  auto* sh = dynamic_cast<ScriptedHand<2>*>(hand.get());
+  ASSERT_NE(sh, nullptr);
+  EXPECT_NEAR(sh->scripted(0.5).position(0), 0.05, 1e-12);
+  auto sine = make_environment<1>(parse(
+      "sim:\n  environment:\n    type: scripted_hand\n    sine: {center: [0.1], amplitude: [0.02], frequency_hz: 2}\n"));
+  EXPECT_NEAR(dynamic_cast<ScriptedHand<1>*>(sine.get())->scripted(0.125).position(0), 0.12, 1e-12);
+}
+
+TEST(SimConfig, BadInputNamesTheElement) {
+  expect_config_error([] { parse("sim:\n  internal_rate_hz: 5000\n"); }, "sim.internal_rate_hz", ">= 10000");
+  expect_config_error([] { parse("sim:\n  internal_rate: 20000\n"); }, "sim.internal_rate", "unknown key");
+  expect_config_error([] { parse("sim:\n  latency_ticks: 1.5\n"); }, "sim.latency_ticks", "integer");
+  expect_config_error([] { parse("sim:\n  latency_ticks: 99\n"); }, "sim.latency_ticks");
+  expect_config_error([] { parse("sim:\n  seed: -3\n"); }, "sim.seed");
+  expect_config_error([] { parse("sim:\n  current_loop_time_constant_s: fast\n"); }, "sim.current_loop_time_constant_s",
+                      "number");
+  expect_config_error([] { parse("sim:\n  plant: {mass_scale: 0}\n"); }, "sim.plant.mass_scale");
+  expect_config_error([] { parse("sim:\n  plant: {extra_viscous: [-1, 0]}\n"); }, "sim.plant.extra_viscous");
+  expect_config_error([] { parse("sim:\n  encoder: {measure_velocity: maybe}\n"); }, "sim.encoder.measure_velocity");
+  expect_config_error([] { parse("sim:\n  ft_sensor: {saturation_N: 0}\n"); }, "sim.ft_sensor.saturation_N");
+  expect_config_error([] { parse("sim:\n  environment: {type: trampoline}\n"); }, "sim.environment.type", "wall");
+  expect_config_error([] { parse("sim:\n  faults: [{kind: gremlin, t_start: 1}]\n"); }, "sim.faults[0].kind",
+                      "missed_tick");
+  expect_config_error([] { parse("sim:\n  faults: [{kind: estop}]\n"); }, "sim.faults[0].t_start");
+  expect_config_error([] { parse("sim:\n  faults: [{kind: estop, t_start: 2, t_end: 1}]\n"); }, "sim.faults[0].t_end");
+  expect_config_error([] { parse("sim:\n  faults: [{kind: force_spike, t_start: 2}]\n"); }, "sim.faults[0].value");
+  expect_config_error([] { parse("sim:\n  faults: {kind: estop}\n"); }, "sim.faults");
+  expect_config_error([] { parse("sim: [1, 2]\n"); }, "sim", "map");
+  expect_config_error([] { parse("sim:\n  seed: [1\n"); }, "line");
+  expect_config_error([] { parse("sim:\n  initial_joint_position: [0, 1]\n  initial_handle_position: [0, 1]\n"); },
+                      "sim.initial_handle_position");
+}
+
+TEST(SimConfig, DimensionErrorsNameTheElement) {
+  simtest::TwoLink model;
+  expect_config_error([&] { make_sim_device_params(parse("sim:\n  plant: {tau_max: [1, 2, 3]}\n"), model); },
+                      "sim.plant.tau_max", "expected 2 numbers");
+  expect_config_error([&] { make_sim_device_params(parse("sim:\n  ft_sensor: {bias_N: [1, 2, 3]}\n"), model); },
+                      "sim.ft_sensor.bias_N");
+  expect_config_error([&] { make_sim_device_params(parse("sim:\n  initial_joint_position: [1]\n"), model); },
+                      "sim.initial_joint_position");
+  expect_config_error([&] { make_sim_device_params(parse("sim:\n  initial_handle_position: [5, 5]\n"), model); },
+                      "sim.initial_handle_position", "reach");
+  expect_config_error(
+      [&] { make_sim_device_params(parse("sim:\n  faults: [{kind: encoder_stuck, t_start: 0, joint: 2, value: 1}]\n"), model); },
+      "sim.faults[0].joint");
+  expect_config_error(
+      [&] { make_sim_device_params(parse("sim:\n  encoder: {counts_per_rev: 100, counts_per_metre: 100}\n"), model); },
+      "sim.encoder");
+  expect_config_error([] { make_environment<2>(parse("sim:\n  environment: {type: wall, normal: [0, 0]}\n")); },
+                      "sim.environment.normal");
+  expect_config_error([] { make_environment<2>(parse("sim:\n  environment: {type: wall, normal: [1, 0, 0]}\n")); },
+                      "sim.environment.normal", "2 numbers");
+  expect_config_error([] { make_environment<2>(parse("sim:\n  environment: {type: wall, stifness: 3}\n")); },
+                      "sim.environment.stifness", "unknown parameter");
+  expect_config_error([] { make_environment<2>(parse("sim:\n  environment: {type: patient, strength_N: -1}\n")); },
+                      "sim.environment.strength_N");
+  expect_config_error([] { make_environment<2>(parse("sim:\n  environment: {type: scripted_hand}\n")); },
+                      "sim.environment.waypoints");
+  expect_config_error(
+      [] { make_environment<2>(parse("sim:\n  environment: {type: scripted_hand, waypoints: [[0, 1], [1, 1, 1]]}\n")); },
+      "sim.environment.waypoints[0]", "3 numbers");
+  expect_config_error(
+      [] { make_environment<2>(parse("sim:\n  environment: {type: scripted_hand, waypoints: [[1, 0, 0], [1, 1, 1]]}\n")); },
+      "sim.environment.waypoints[1]", "increasing");
+}
+
+TEST(SimConfig, LoadFromFile) {
+  const auto dir = std::filesystem::temp_directory_path() / "backdrive_test_sim_config";
+  std::filesystem::create_directories(dir);
+  const auto file = dir / "test.yaml";
+  {
+    std::ofstream f(file);
+    f << "robot: {name: x}\nsim:\n  seed: 7\n  environment: {type: wall}\n";
+  }
+  const SimConfig c = load_sim_config(file);
+  EXPECT_EQ(c.seed, 7u);
+  EXPECT_EQ(c.environment.type, "wall");
+  EXPECT_EQ(c.file, file.string());
+  expect_config_error([&] { load_sim_config(dir / "test.yaml.missing"); }, "(file)", "cannot be opened");
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
