@@ -1,0 +1,337 @@
+#pragma once
+// The planar five-bar linkage (MIT-MANUS, 000 eq. (2)).
+//
+// Two actuated proximal links turn about base joints B₁, B₂ (a distance
+// d = |B₂ − B₁| ≥ 0 apart); distal link i turns about the proximal tip P_i; the
+// two distal links meet at the loop-closure point C. The handle H is a point
+// fixed to distal link 1 (at C for the textbook five-bar, on an extension of
+// the forearm for MIT-MANUS).
+//
+//   θ_i = q_i + offset_i                 absolute angle of B_i → P_i
+//   P_i = B_i + a_i·e(θ_i)               e(α) = (cos α, sin α)
+//   C   = P₁ + b₁·e(φ₁) = P₂ + b₂·e(φ₂)  loop closure; φ_i absolute angle of P_i → C
+//   H   = P₁ + R(φ₁)·h                   h: the handle in the distal-1 frame
+//
+// MIT-MANUS is the coaxial (d = 0) parallelogram case: a₁ = b₂ (upper arm and
+// connecting rod), a₂ = b₁ (crank and forearm tail), so φ₁ = θ₂ and φ₂ = θ₁
+// identically and H = l₁e(q₁) + l₂e(q₂) with q₂ the forearm's absolute angle:
+// each motor drives one link's absolute angle.
+//
+// Dynamics (000 eq. (2), in the form of model.hpp):
+//   B(q)q̈ + C(q,q̇)q̇ + f(q,q̇) + g(q) = τ + Jᵀ(q)F_e
+// with, summed over the four links k (point-velocity Jacobian J_k of the link's
+// centre of mass, angular Jacobian j_k = ∂ψ_k/∂q) and the motor rotors,
+//   B = Σ m_k J_kᵀJ_k + I_k j_kᵀj_k + diag(I_rotor)
+//   C = Σ m_k J_kᵀJ̇_k + I_k j_kᵀj̇_k        (so that Ḃ − 2C is skew-symmetric)
+//   g = −Σ m_k J_kᵀ g_world                 (g_world: gravity's component in the plane)
+// The closed chain enters through dφ/dq = K⁻¹R from differentiating the loop
+// closure: [b₁e⊥(φ₁)  −b₂e⊥(φ₂)]·φ̇ = [−a₁e⊥(θ₁)  a₂e⊥(θ₂)]·q̇.
+//
+// Singularities: of the first kind where σ_min(J) → 0 (a proximal/distal pair
+// aligned, or the MANUS elbow straight), of the second kind where the distal
+// links align (sin(φ₂ − φ₁) → 0, K singular; never for the parallelogram).
+// Every function stays finite there; singularity() reports them.
+//
+// All functions are pure, noexcept and allocation-free.
+
+#include "backdrive/robots/friction.hpp"
+#include "backdrive/robots/model.hpp"
+#include "backdrive/robots/planar.hpp"
+
+#include <array>
+#include <cmath>
+
+namespace backdrive::robots {
+
+enum class FiveBarLoop : int {
+  kGeneral = 0,        // C from the intersection of two circles, branch `assembly`
+  kParallelogram = 1,  // coaxial, a₁ = b₂, a₂ = b₁: φ₁ = θ₂, φ₂ = θ₁
+};
+
+struct FiveBar {
+  static constexpr int kDof = 2;
+  static constexpr int kTaskDim = 2;
+
+  // --- geometry (world = base frame; the plane of motion is its x-y plane)
+  std::array<Vector2, 2> base{Vector2::Zero(), Vector2::Zero()};  // B_i, m
+  Vector2 proximal_length = Vector2::Zero();  // a_i = |P_i − B_i|, m
+  Vector2 proximal_offset = Vector2::Zero();  // θ_i = q_i + offset_i, rad
+  Vector2 distal_length = Vector2::Zero();    // b_i = |C − P_i|, m
+  Vector2 handle = Vector2::Zero();           // H in the distal-1 frame, m
+  FiveBarLoop loop = FiveBarLoop::kGeneral;
+  int assembly = 1;                    // general loop: C left (+1) or right (−1) of P₁→P₂
+  std::array<int, 2> ik_branch{1, 1};  // [0]: P₁ left (+1)/right (−1) of B₁→H;
+                                       // [1]: P₂ left/right of B₂→C (general loop only)
+
+  // --- inertia. Frames: proximal i has origin B_i and x along B_i→P_i;
+  //     distal i has origin P_i and x along P_i→C.
+  std::array<PlanarBody, 2> proximal{};
+  std::array<PlanarBody, 2> distal{};       // the handle's own mass is part of distal[0]
+  Vector2 rotor_inertia = Vector2::Zero();  // kg·m², about the actuated axes
+  Vector2 gravity_world = Vector2::Zero();  // m/s², gravity's in-plane component
+
+  // --- losses, limits, drives
+  std::array<JointFriction, 2> joint_friction{};  // N·m, N·m·s/rad, per actuated joint
+  ActuatorLimits<2> limits{};                     // N·m, rad, rad/s
+  Vector2 torque_constant = Vector2::Zero();      // N·m/A (0: not given)
+  Vector2 workspace_min = Vector2::Constant(-1.0);  // task-space box, m
+  Vector2 workspace_max = Vector2::Constant(1.0);
+
+  // --- singularity thresholds
+  double singular_sigma_min = 1e-3;     // m/rad: σ_min(J) below this is singular
+  double singular_loop_sin_min = 1e-2;  // |sin(φ₂ − φ₁)| below this is singular (general loop)
+};
+
+namespace five_bar_detail {
+
+using RowVector2 = Eigen::Matrix<double, 1, 2>;
+
+/// Everything the configuration q fixes.
+struct Pose {
+  Vector2 theta = Vector2::Zero();                                 // θ_i
+  std::array<Vector2, 2> elbow{Vector2::Zero(), Vector2::Zero()};  // P_i
+  Vector2 phi = Vector2::Zero();                                   // φ_i
+  Vector2 closure = Vector2::Zero();                               // C
+  bool closed = true;       // the loop can be assembled at q
+  double loop_sin = 1.0;    // sin(φ₂ − φ₁); 1 for the parallelogram
+  Matrix2 dphi_dq = Matrix2::Zero();   // A = ∂φ/∂q
+  Matrix2 k_inverse = Matrix2::Zero(); // K⁻¹ (regularised at the singularity)
+};
+
+/// K⁻¹ with the determinant regularised, det/(det² + μ²): exact away from the
+/// singularity, finite (→ 0) at it.
+inline Matrix2 regularised_inverse(const Matrix2& k, double scale) noexcept {
+  const double det = k(0, 0) * k(1, 1) - k(0, 1) * k(1, 0);
+  const double mu = 1e-9 * scale;
+  Matrix2 adj;
+  adj << k(1, 1), -k(0, 1), -k(1, 0), k(0, 0);
+  return adj * (det / (det * det + mu * mu));
+}
+
+inline Pose pose(const FiveBar& m, const Vector2& q) noexcept {
+  using namespace planar;
+  Pose p;
+  p.theta = q + m.proximal_offset;
+  for (int i = 0; i < 2; ++i) {
+    p.elbow[static_cast<std::size_t>(i)] =
+        m.base[static_cast<std::size_t>(i)] + m.proximal_length[i] * unit(p.theta[i]);
+  }
+  if (m.loop == FiveBarLoop::kParallelogram) {
+    p.phi << p.theta[1], p.theta[0];
+    p.closure = p.elbow[0] + m.distal_length[0] * unit(p.phi[0]);
+    p.dphi_dq << 0.0, 1.0, 1.0, 0.0;
+    return p;
+  }
+  const auto c = intersect_circles(p.elbow[0], m.distal_length[0], p.elbow[1], m.distal_length[1],
+                                   m.assembly);
+  p.closed = c.ok;
+  p.closure = c.point;
+  p.phi << angle_of(c.point - p.elbow[0]), angle_of(c.point - p.elbow[1]);
+  p.loop_sin = std::sin(p.phi[1] - p.phi[0]);
+  Matrix2 k;
+  k.col(0) = m.distal_length[0] * perp(unit(p.phi[0]));
+  k.col(1) = -m.distal_length[1] * perp(unit(p.phi[1]));
+  Matrix2 r;
+  r.col(0) = -m.proximal_length[0] * perp(unit(p.theta[0]));
+  r.col(1) = m.proximal_length[1] * perp(unit(p.theta[1]));
+  p.k_inverse = regularised_inverse(k, m.distal_length[0] * m.distal_length[1]);
+  p.dphi_dq = p.k_inverse * r;
+  return p;
+}
+
+/// Ȧ = d/dt ∂φ/∂q = K⁻¹(Ṙ − K̇A), from differentiating K·A = R.
+inline Matrix2 dphi_dq_dot(const FiveBar& m, const Pose& p, const Vector2& qd) noexcept {
+  using namespace planar;
+  if (m.loop == FiveBarLoop::kParallelogram) return Matrix2::Zero();
+  const Vector2 phid = p.dphi_dq * qd;
+  Matrix2 k_dot;
+  k_dot.col(0) = -m.distal_length[0] * phid[0] * unit(p.phi[0]);
+  k_dot.col(1) = m.distal_length[1] * phid[1] * unit(p.phi[1]);
+  Matrix2 r_dot;
+  r_dot.col(0) = m.proximal_length[0] * qd[0] * unit(p.theta[0]);
+  r_dot.col(1) = -m.proximal_length[1] * qd[1] * unit(p.theta[1]);
+  return p.k_inverse * (r_dot - k_dot * p.dphi_dq);
+}
+
+/// Position, velocity Jacobians and their time derivatives of a point fixed to
+/// one link (0, 1: proximal links; 2, 3: distal links).
+struct PointKinematics {
+  Vector2 position = Vector2::Zero();
+  Matrix2 jp = Matrix2::Zero();            // ∂position/∂q
+  RowVector2 jpsi = RowVector2::Zero();    // ∂(link angle)/∂q
+  Matrix2 jp_dot = Matrix2::Zero();
+  RowVector2 jpsi_dot = RowVector2::Zero();
+};
+
+inline PointKinematics point_kinematics(const FiveBar& m, const Pose& p, int link,
+                                        const Vector2& local, const Vector2& qd,
+                                        const Matrix2& a_dot) noexcept {
+  using namespace planar;
+  Vector2 origin = Vector2::Zero();
+  double psi = 0.0;
+  Matrix2 jo = Matrix2::Zero();
+  Matrix2 jo_dot = Matrix2::Zero();
+  PointKinematics k;
+  switch (link) {
+    case 0:
+    case 1: {
+      const auto i = static_cast<std::size_t>(link);
+      origin = m.base[i];
+      psi = p.theta[link];
+      k.jpsi[link] = 1.0;
+      break;
+    }
+    default: {
+      const int i = link - 2;
+      const auto si = static_cast<std::size_t>(i);
+      origin = p.elbow[si];
+      psi = p.phi[i];
+      jo.col(i) = m.proximal_length[i] * perp(unit(p.theta[i]));
+      jo_dot.col(i) = -m.proximal_length[i] * qd[i] * unit(p.theta[i]);
+      k.jpsi = p.dphi_dq.row(i);
+      k.jpsi_dot = a_dot.row(i);
+      break;
+    }
+  }
+  const Vector2 r = rotate(psi, local);
+  const double psid = (k.jpsi * qd).value();
+  k.position = origin + r;
+  k.jp = jo + perp(r) * k.jpsi;
+  k.jp_dot = jo_dot + perp(r) * k.jpsi_dot - r * (psid * k.jpsi);
+  return k;
+}
+
+inline const PlanarBody& body(const FiveBar& m, int link) noexcept {
+  return link < 2 ? m.proximal[static_cast<std::size_t>(link)]
+                  : m.distal[static_cast<std::size_t>(link - 2)];
+}
+
+/// 2x2 smallest singular value, closed form.
+inline double sigma_min(const Matrix2& j) noexcept {
+  const double f = j.squaredNorm();
+  const double det = std::abs(j(0, 0) * j(1, 1) - j(0, 1) * j(1, 0));
+  const double disc = std::max(f * f - 4.0 * det * det, 0.0);
+  const double smax = std::sqrt(0.5 * (f + std::sqrt(disc)));
+  return smax > 0.0 ? det / smax : 0.0;
+}
+
+}  // namespace five_bar_detail
+
+inline Vector2 forward_kinematics(const FiveBar& m, const Vector2& q) noexcept {
+  const auto p = five_bar_detail::pose(m, q);
+  return p.elbow[0] + planar::rotate(p.phi[0], m.handle);
+}
+
+inline Matrix2 jacobian(const FiveBar& m, const Vector2& q) noexcept {
+  const auto p = five_bar_detail::pose(m, q);
+  return five_bar_detail::point_kinematics(m, p, 2, m.handle, Vector2::Zero(), Matrix2::Zero()).jp;
+}
+
+inline Matrix2 jacobian_dot(const FiveBar& m, const Vector2& q, const Vector2& qd) noexcept {
+  const auto p = five_bar_detail::pose(m, q);
+  const Matrix2 a_dot = five_bar_detail::dphi_dq_dot(m, p, qd);
+  return five_bar_detail::point_kinematics(m, p, 2, m.handle, qd, a_dot).jp_dot;
+}
+
+inline Matrix2 mass_matrix(const FiveBar& m, const Vector2& q) noexcept {
+  const auto p = five_bar_detail::pose(m, q);
+  Matrix2 b = m.rotor_inertia.asDiagonal();
+  for (int link = 0; link < 4; ++link) {
+    const PlanarBody& bd = five_bar_detail::body(m, link);
+    const auto k = five_bar_detail::point_kinematics(m, p, link, bd.com, Vector2::Zero(), Matrix2::Zero());
+    b.noalias() += bd.mass * k.jp.transpose() * k.jp;
+    b.noalias() += bd.inertia_com * k.jpsi.transpose() * k.jpsi;
+  }
+  return b;
+}
+
+inline Matrix2 coriolis_matrix(const FiveBar& m, const Vector2& q, const Vector2& qd) noexcept {
+  const auto p = five_bar_detail::pose(m, q);
+  const Matrix2 a_dot = five_bar_detail::dphi_dq_dot(m, p, qd);
+  Matrix2 c = Matrix2::Zero();
+  for (int link = 0; link < 4; ++link) {
+    const PlanarBody& bd = five_bar_detail::body(m, link);
+    const auto k = five_bar_detail::point_kinematics(m, p, link, bd.com, qd, a_dot);
+    c.noalias() += bd.mass * k.jp.transpose() * k.jp_dot;
+    c.noalias() += bd.inertia_com * k.jpsi.transpose() * k.jpsi_dot;
+  }
+  return c;
+}
+
+inline Vector2 coriolis(const FiveBar& m, const Vector2& q, const Vector2& qd) noexcept {
+  return coriolis_matrix(m, q, qd) * qd;
+}
+
+inline Vector2 gravity(const FiveBar& m, const Vector2& q) noexcept {
+  Vector2 g = Vector2::Zero();
+  if (m.gravity_world.isZero(0.0)) return g;
+  const auto p = five_bar_detail::pose(m, q);
+  for (int link = 0; link < 4; ++link) {
+    const PlanarBody& bd = five_bar_detail::body(m, link);
+    const auto k = five_bar_detail::point_kinematics(m, p, link, bd.com, Vector2::Zero(), Matrix2::Zero());
+    g.noalias() -= bd.mass * k.jp.transpose() * m.gravity_world;
+  }
+  return g;
+}
+
+inline double potential_energy(const FiveBar& m, const Vector2& q) noexcept {
+  if (m.gravity_world.isZero(0.0)) return 0.0;
+  const auto p = five_bar_detail::pose(m, q);
+  double v = 0.0;
+  for (int link = 0; link < 4; ++link) {
+    const PlanarBody& bd = five_bar_detail::body(m, link);
+    const auto k = five_bar_detail::point_kinematics(m, p, link, bd.com, Vector2::Zero(), Matrix2::Zero());
+    v -= bd.mass * m.gravity_world.dot(k.position);
+  }
+  return v;
+}
+
+inline Vector2 friction(const FiveBar& m, const Vector2& q, const Vector2& qd) noexcept {
+  return {m.joint_friction[0].force(q[0], qd[0]), m.joint_friction[1].force(q[1], qd[1])};
+}
+
+inline SingularityInfo singularity(const FiveBar& m, const Vector2& q) noexcept {
+  const auto p = five_bar_detail::pose(m, q);
+  const Matrix2 j =
+      five_bar_detail::point_kinematics(m, p, 2, m.handle, Vector2::Zero(), Matrix2::Zero()).jp;
+  SingularityInfo s;
+  s.measure = p.closed ? five_bar_detail::sigma_min(j) : 0.0;
+  s.singular = !p.closed || !(s.measure >= m.singular_sigma_min) ||
+               (m.loop == FiveBarLoop::kGeneral && !(std::abs(p.loop_sin) >= m.singular_loop_sin_min));
+  return s;
+}
+
+/// Joint angles that put the handle at x, on the branches m.ik_branch. Not ok
+/// when x is out of reach (q then stretches towards x) or the pose is singular.
+/// Angles are wrapped to within π of the middle of the joint limits.
+inline IkResult<2> inverse_kinematics(const FiveBar& m, const Vector2& x) noexcept {
+  using namespace planar;
+  const auto p1 = intersect_circles(m.base[0], m.proximal_length[0], x, m.handle.norm(), m.ik_branch[0]);
+  const double phi1 = angle_of(x - p1.point) - angle_of(m.handle);
+  bool ok = p1.ok;
+  Vector2 theta;
+  theta[0] = angle_of(p1.point - m.base[0]);
+  if (m.loop == FiveBarLoop::kParallelogram) {
+    theta[1] = phi1;
+  } else {
+    const Vector2 c = p1.point + m.distal_length[0] * unit(phi1);
+    const auto p2 = intersect_circles(m.base[1], m.proximal_length[1], c, m.distal_length[1], m.ik_branch[1]);
+    ok = ok && p2.ok;
+    theta[1] = angle_of(p2.point - m.base[1]);
+  }
+  IkResult<2> r;
+  for (int i = 0; i < 2; ++i) {
+    const bool bounded = std::abs(m.limits.q_min[i]) < 1e8 && std::abs(m.limits.q_max[i]) < 1e8;
+    const double centre = bounded ? 0.5 * (m.limits.q_min[i] + m.limits.q_max[i]) : 0.0;
+    r.q[i] = wrap_near(theta[i] - m.proximal_offset[i], centre);
+  }
+  if (ok && m.loop == FiveBarLoop::kGeneral) {
+    // The FK assembly branch must reproduce x from these angles.
+    const double scale = m.proximal_length.sum() + m.distal_length.sum();
+    ok = (forward_kinematics(m, r.q) - x).norm() <= 1e-9 * scale;
+  }
+  r.ok = ok && !singularity(m, r.q).singular;
+  return r;
+}
+
+}  // namespace backdrive::robots

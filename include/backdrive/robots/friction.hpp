@@ -1,0 +1,53 @@
+#pragma once
+// Joint friction: Coulomb + viscous, smooth through zero velocity, with an
+// optional position-dependent Coulomb level (000 eq. (4): F_f(z, ż) depends on
+// position and velocity). Fixed capacity, so evaluating it allocates nothing.
+//
+//   f(q, q̇) = F_c(q) · tanh(q̇ / v_s) + b · q̇
+//
+// F_c(q) is `coulomb` when no profile is given, else the piecewise-linear
+// interpolation of (profile_position[k], profile_coulomb[k]), held constant
+// beyond the first and last points. tanh makes f smooth (C∞) through q̇ = 0
+// and q̇·f(q, q̇) ≥ 0 for F_c, b ≥ 0: the friction only ever dissipates.
+
+#include <array>
+#include <cmath>
+
+namespace backdrive::robots {
+
+struct JointFriction {
+  static constexpr int kMaxProfilePoints = 16;
+
+  double coulomb = 0.0;              // N·m or N (used when profile_size == 0)
+  double viscous = 0.0;              // N·m·s/rad or N·s/m
+  double smoothing_velocity = 1e-3;  // v_s in rad/s or m/s, > 0
+  int profile_size = 0;              // 0 or 2..kMaxProfilePoints
+  std::array<double, kMaxProfilePoints> profile_position{};  // strictly increasing
+  std::array<double, kMaxProfilePoints> profile_coulomb{};   // ≥ 0
+
+  /// Coulomb level at position q.
+  double coulomb_at(double q) const noexcept {
+    if (profile_size < 2) return coulomb;
+    if (q <= profile_position[0]) return profile_coulomb[0];
+    const int last = profile_size - 1;
+    if (q >= profile_position[static_cast<std::size_t>(last)]) {
+      return profile_coulomb[static_cast<std::size_t>(last)];
+    }
+    for (int k = 1; k <= last; ++k) {
+      const auto i = static_cast<std::size_t>(k);
+      if (q <= profile_position[i]) {
+        const double q0 = profile_position[i - 1];
+        const double s = (q - q0) / (profile_position[i] - q0);
+        return profile_coulomb[i - 1] + s * (profile_coulomb[i] - profile_coulomb[i - 1]);
+      }
+    }
+    return profile_coulomb[static_cast<std::size_t>(last)];
+  }
+
+  /// Friction force/torque opposing the motion at (q, q̇).
+  double force(double q, double qd) const noexcept {
+    return coulomb_at(q) * std::tanh(qd / smoothing_velocity) + viscous * qd;
+  }
+};
+
+}  // namespace backdrive::robots

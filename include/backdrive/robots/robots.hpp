@@ -1,0 +1,17 @@
+#pragma once
+// All robot models: the five-bar (MIT-MANUS), the screw-driven vertical module,
+// the Cartesian belt robot (CBM-Motus) and MANUS with the vertical module.
+
+#include "backdrive/robots/cartesian_belt.hpp"
+#include "backdrive/robots/five_bar.hpp"
+#include "backdrive/robots/friction.hpp"
+#include "backdrive/robots/manus_vertical.hpp"
+#include "backdrive/robots/model.hpp"
+#include "backdrive/robots/screw_module.hpp"
+
+namespace backdrive::robots {
+static_assert(RobotModel<FiveBar>);
+static_assert(RobotModel<ScrewModule>);
+static_assert(RobotModel<CartesianBelt>);
+static_assert(RobotModel<ManusVertical>);
+}  // namespace backdrive::robots

@@ -1,0 +1,39 @@
+# MIT-MANUS, the planar therapy robot (000 eq. (2); inertias from 004 Tables I, III).
+# Geometry, masses, inertias and joint limits are in manus.urdf; this file holds
+# what URDF cannot say. Schema: docs/robots/robot_files.md.
+robot:
+  name: manus
+  type: five_bar
+  urdf: manus.urdf
+  five_bar:
+    actuated_joints: [shoulder, crank_joint]   # on the common motor axis (d = 0)
+    distal_joints: [elbow, rod_pivot]
+    closure_links: [forearm_tail, rod_end]     # these two points coincide: the loop closure C
+    handle_link: handle
+    loop: parallelogram                        # upper arm = rod, crank = forearm tail
+    ik_branch: [1, 1]                          # elbow to the left of the shoulder-handle line
+    gravity_world: [0, 0]                      # horizontal table: structure bears vertical loads
+    singular_sigma_min: 0.01                   # m/rad
+  actuators:
+    rotor_inertia: [0, 0]       # kg·m²; already lumped into the identified link inertias
+    peak_torque: [14, 14]       # N·m; 004's torque bound (the continuous rating, URDF effort, is the same)
+    torque_constant: [0, 0]     # N·m/A; not published (0 = not given; the HAL then commands torque)
+  friction:                     # per motor; 000: < 2 N Coulomb and < 4 N·s/m at the handle
+    coulomb: [0.3, 0.3]         # N·m  (≈ 1.2 N at ~0.5 m lever)
+    viscous: [0.4, 0.4]         # N·m·s/rad (≈ 1.6 N·s/m)
+    smoothing_velocity: 0.01    # rad/s
+  workspace:                    # 46 cm x 38 cm usable area centred 0.6 m from the motor axis (000)
+    min: [-0.23, 0.41]
+    max: [0.23, 0.79]
+# Ellipsoid analysis (backdrive-ellipses; docs/ellipsoids.md). The clock centre
+# and the choice of P2 are identified from 004 Tables I and III together with
+# the inertias (backdrive-sysid manus-tables; docs/identification.md).
+analysis:
+  task: clock
+  clock:
+    centre: [0.0, 0.5792]   # P1, m: motor axis at the origin, r_c = 0.5792 m along +y
+    radius: 0.14            # m, the eight targets P2..P9
+    p2_direction_deg: -90   # P2 on the symmetry axis, nearest the motor axis (0, r_c - 0.14)
+    order: clockwise        # P3..P9 in 45-degree steps, seen from above
+  torque_bound: [14, 14]    # N·m, 004 section IV.B (direct drive: the paper's and the physical bound agree)
+  bound_convention: paper

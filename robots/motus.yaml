@@ -1,0 +1,29 @@
+# CBM-Motus, the Cartesian rehabilitation robot (004 eq. (1)-(6)).
+robot:
+  name: motus
+  type: cartesian_belt
+  urdf: motus.urdf
+  cartesian_belt:
+    joints: [d1, d2]           # x = d1, y = d2 (004 eq. (1))
+    pulley_radius: 0.025       # R, m
+    motor_inertia: 2.0e-4      # I_m, kg·m² (assumed; 004 gives only the total)
+    pulley_inertia: 2.8125e-5  # I_p, kg·m² (assumed)
+    pulleys_per_module: 6      # 004 eq. (4): I_m1 = I_m + 6 I_p
+  actuators:                   # Aerotech BM 250 (004)
+    rated_torque: [2, 2]       # N·m -> 80 N belt force (URDF effort)
+    peak_torque: [5, 5]        # N·m -> 200 N
+    torque_constant: [0, 0]    # N·m/A; not published
+  friction:
+    viscous: 1.53              # N·s/m, f_v of 004 eq. (5)
+    coulomb: 0.0               # 004's model has none
+# Ellipsoid analysis (backdrive-ellipses; docs/ellipsoids.md).
+analysis:
+  task: clock
+  clock:
+    centre: [0.0, 0.0]      # P1, m: the middle of the 550 mm square
+    radius: 0.14            # m
+    p2_direction_deg: 90
+    order: clockwise
+  torque_bound: [5, 5]      # 004's number: the 5 N·m motor peak torque, taken as the bound on the joint (belt) FORCE
+  bound_convention: paper   # reproduces Tables II, IV (|E_v| = 2.59/5 = 0.52); --physical: the model's 200 N peak belt force
+  note: "004 bounds the CBM-Motus joint forces by the motor's 5 N·m peak torque, read as 5 N; the physical peak belt force is 5 N·m / 0.025 m = 200 N (--physical)"

@@ -1,0 +1,20 @@
+# The screw-driven vertical module of MIT-MANUS on its own (000 eq. (4)).
+# Joint coordinate: motor angle [rad]; task coordinate: handle height z [m].
+robot:
+  name: vertical
+  type: screw_module
+  urdf: vertical.urdf
+  screw_module:
+    motor_joint: motor
+    nut_joint: lift
+    lead: 0.019            # m per motor turn (000: "19 mm for every turn of the motor")
+    gravity: 9.80665       # m/s², along −z
+  actuators:
+    peak_torque: 1.5       # N·m (assumed: 3x continuous)
+    torque_constant: 0     # N·m/A; not published
+  friction:                # at the nut, in N and N·s/m; positions in m of z
+    coulomb: 10.0          # 000: "around 10 N of friction"
+    viscous: 0.0           # not published
+    smoothing_velocity: 0.005   # m/s
+    # A measured position dependence (000 eq. (4): F_f(z, ż)) goes here, e.g.
+    # coulomb_profile: [[0.0, 11.0], [0.18, 9.5], [0.36, 11.0]]
