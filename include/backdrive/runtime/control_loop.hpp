@@ -154,8 +154,9 @@ class ControlLoop {
 
   /// Run until the duration elapses or a stop. Configures and activates the
   /// device if it is not active, deactivates it at the end. Blocks the caller;
-  /// the ticks run on the `bd-rt` thread. `callback(const State&)` returns
-  /// Torques or Output and must be noexcept-safe and allocation-free.
+  /// the ticks run on the `bd-rt` thread. `callback(State&)` (or const State&)
+  /// returns Torques or Output; it must not throw, allocate or block. It may set
+  /// state.x_ref / state.xd_ref (its reference), which telemetry then logs.
   template <class Device, class Callback>
     requires std::derived_from<Device, DeviceBase>
   LoopResult run(Device& device, Callback&& callback) {
@@ -405,13 +406,15 @@ class ControlLoop {
 
         // --- law
         Output out;
-        using R = std::invoke_result_t<Cb&, const State&>;
+        // The callback may set in.x_ref / in.xd_ref (its task layer's reference):
+        // telemetry then logs them.
+        using R = std::invoke_result_t<Cb&, State&>;
         if constexpr (std::is_convertible_v<R, Output> && !std::is_convertible_v<R, Torques>) {
-          out = callback(std::as_const(in));
+          out = callback(in);
         } else {
           static_assert(std::is_convertible_v<R, Torques>,
                         "the callback returns Vector<Dof> torques or a ControlOutput<Dof, TaskDim>");
-          out.tau_joint = callback(std::as_const(in));
+          out.tau_joint = callback(in);
           out.x_ref = in.x_ref;
         }
         const Torques tau_controller = out.tau_joint;

@@ -1,0 +1,322 @@
+// backdrive-run: the 1 kHz control executable.
+//
+//   backdrive-run --config robots/manus.yaml [--hal sim] [--controller NAME]
+//                 [--task NAME] [--duration S] [--fast] [--seed N] [--log FILE]
+//                 [--lcm-url URL] [--channel-prefix P] [--json]
+//
+// Without options: the demo. The simulated MIT-MANUS under Cartesian simple
+// impedance control (000 eq. 3) follows the clock task's minimum-jerk reference
+// while the simulated patient of the yaml's sim: section reaches for the same
+// targets. Everything is loaded and checked before the loop starts: a bad
+// config is refused with exit status 2 and a message naming file and element,
+// before any torque is written. Exit status otherwise says how the run ended
+// (docs/runtime.md): 0 completed, 3 overruns, 4 device error, 5 device
+// deactivated, 6 safe mode, 128+N signal N (130 SIGINT, 143 SIGTERM).
+
+#include <Eigen/Geometry>  // cross() in hal/sim/environment.hpp for 3-axis robots
+
+#include "backdrive/config/error.hpp"
+#include "backdrive/controllers/factory.hpp"
+#include "backdrive/hal/sim/sim_config.hpp"
+#include "backdrive/hal/sim/sim_factory.hpp"
+#include "backdrive/robots/load.hpp"
+#include "backdrive/robots/robots.hpp"
+#include "backdrive/runtime/clock_task.hpp"
+#include "backdrive/runtime/control_loop.hpp"
+#include "backdrive/telemetry/publisher.hpp"
+#include "backdrive/telemetry/telemetry_config.hpp"
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <variant>
+
+namespace fs = std::filesystem;
+using json = nlohmann::ordered_json;
+
+namespace {
+
+constexpr const char* kVersion = "0.1.0";
+
+struct CliOptions {
+  std::string config;
+  bool config_given = false;
+  std::string hal = "sim";
+  std::string controller;
+  std::string task;
+  double duration_s = 30.0;
+  bool fast = false;
+  std::optional<std::uint64_t> seed;
+  std::string log;
+  std::optional<std::string> lcm_url;
+  std::optional<std::string> channel_prefix;
+  bool json = false;
+  bool no_realtime = false;
+};
+
+/// The default config: robots/manus.yaml here, in the source tree, or installed.
+fs::path default_config() {
+  const fs::path rel = "robots/manus.yaml";
+  for (const fs::path& p : {rel, fs::path(BACKDRIVE_SOURCE_DIR) / rel,
+                            fs::path(BACKDRIVE_INSTALL_ROBOTS_DIR) / "manus.yaml"}) {
+    if (fs::exists(p)) return p;
+  }
+  return rel;
+}
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+double us(std::int64_t ns) { return 1e-3 * static_cast<double>(ns); }
+
+json histogram_json(const backdrive::runtime::DurationHistogram& h) {
+  return json{{"max", us(h.max_ns())}, {"p999", us(h.quantile_ns(0.999))}, {"p99", us(h.quantile_ns(0.99))},
+              {"p50", us(h.quantile_ns(0.5))}, {"mean", 1e-3 * h.mean_ns()}, {"count", h.count()}};
+}
+
+json fault_names(std::uint32_t bits) {
+  static const std::pair<std::uint32_t, const char*> kNames[] = {
+      {backdrive::kFaultNaN, "nan"},
+      {backdrive::kFaultSensorRange, "sensor_range"},
+      {backdrive::kFaultEncoderFrozen, "encoder_frozen"},
+      {backdrive::kFaultForceSaturated, "force_saturated"},
+      {backdrive::kFaultTorqueLimit, "torque_limit"},
+      {backdrive::kFaultForceLimit, "force_limit"},
+      {backdrive::kFaultVelocityLimit, "velocity_limit"},
+      {backdrive::kFaultWorkspace, "workspace"},
+      {backdrive::kFaultStaleData, "stale_data"},
+      {backdrive::kFaultMissedTicks, "missed_ticks"},
+      {backdrive::kFaultEstop, "estop"},
+      {backdrive::kFaultDevice, "device"},
+      {backdrive::kFaultOverrun, "overrun"},
+  };
+  json names = json::array();
+  for (const auto& [bit, name] : kNames) {
+    if ((bits & bit) != 0U) names.push_back(name);
+  }
+  return names;
+}
+
+/// Everything loaded and checked before any device is touched.
+struct Setup {
+  fs::path config;
+  backdrive::robots::RobotInfo info;
+  backdrive::controllers::ControllerConfig controller_cfg;
+  std::string controller_name;
+  backdrive::hal::sim::SimConfig sim;
+  backdrive::runtime::LoopOptions loop;
+  backdrive::runtime::TaskConfig task;
+  backdrive::telemetry::PublisherOptions telemetry;
+};
+
+template <backdrive::RobotModel M>
+int run_robot(const M& model, Setup& s, const CliOptions& cli) {
+  using namespace backdrive;
+  constexpr int T = M::kTaskDim;
+  const std::int64_t wall0 = runtime::monotonic_ns();
+
+  // --- build and check everything that can fail, still before any torque
+  auto controller = controllers::make_controller<M>(s.controller_name, s.controller_cfg, model);
+  auto device = hal::sim::make_sim_device(model, s.sim);
+  runtime::ControlLoop<M> loop(model, s.loop);
+  runtime::ClockTask<T> task(s.task);
+
+  json options = {
+      {"robot", s.info.name},
+      {"robot_type", s.info.type},
+      {"config", s.config.string()},
+      {"hal", cli.hal},
+      {"controller", s.controller_name},
+      {"task", s.task.name},
+      {"duration_s", s.loop.duration_s},
+      {"clock", s.loop.clock == runtime::ClockMode::kFast ? "fast" : "real_time"},
+      {"seed", s.sim.seed},
+      {"rate_hz", s.loop.rate_hz},
+      {"max_consecutive_overruns", s.loop.max_consecutive_overruns},
+      {"ramp_down_s", s.loop.ramp_down_s},
+      {"velocity_filter", {{"kind", "backward difference + first-order low-pass"}, {"cutoff_hz", s.loop.velocity_cutoff_hz}}},
+      {"force_filter", {{"kind", "first-order low-pass"}, {"cutoff_hz", s.loop.force_cutoff_hz}}},
+      {"channel_prefix", s.telemetry.channel_prefix},
+      {"lcm_url", s.telemetry.publish_to_bus ? (s.telemetry.lcm_url ? *s.telemetry.lcm_url : "(LCM default)") : "(none)"},
+  };  // (the log's own file name is left out: the same run logged under two names gives identical files)
+  telemetry::Publisher publisher(s.telemetry);  // throws runtime_error on a bad URL or log path
+  telemetry::ConfigMessage cm;
+  cm.utime = s.loop.clock == runtime::ClockMode::kFast ? 0 : (runtime::monotonic_ns() + runtime::realtime_offset_ns()) / 1000;
+  cm.version = kVersion;
+  cm.config_file = s.config.string();
+  cm.config_text = read_text(s.config);
+  cm.options_json = options.dump();
+  publisher.publish_config(cm);
+  publisher.start();
+  loop.set_telemetry(&publisher.ring());
+
+  if (!cli.json) {
+    std::printf("backdrive-run: %s (%s), controller %s, task %s, %s clock, %s\n", s.info.name.c_str(),
+                s.info.type.c_str(), s.controller_name.c_str(), s.task.name.c_str(),
+                s.loop.clock == runtime::ClockMode::kFast ? "fast" : "real-time",
+                s.loop.duration_s > 0 ? (std::to_string(s.loop.duration_s) + " s").c_str() : "until Ctrl-C");
+    std::fflush(stdout);
+  }
+
+  bool first = true;
+  auto law = [&](typename runtime::ControlLoop<M>::State& state) noexcept {
+    if (first) {
+      task.start(state.task.position);
+      controller->reset(state);
+      first = false;
+    }
+    const auto ref = task.update(state.time_s);
+    if (ref.target_changed) {
+      device->set_target(ref.target);
+      loop.emit_target(ref.target_index, ref.target, ref.target_index == 0 ? "centre" : "clock target");
+    }
+    state.x_ref = ref.x;
+    state.xd_ref = ref.xd;
+    return controller->update(state, state.period);
+  };
+  const runtime::LoopResult result = loop.run(*device, law);
+  publisher.stop();
+  const double wall_s = static_cast<double>(runtime::monotonic_ns() - wall0) * 1e-9;
+
+  const auto& st = loop.statistics();
+  const bool fast = s.loop.clock == runtime::ClockMode::kFast;
+  json out = {
+      {"ticks", st.ticks},
+      {"missed_ticks", st.missed_ticks},
+      {"overruns", st.overruns},
+      {"max_consecutive_overruns", st.max_consecutive_overruns},
+      {"wakeup_latency_us", histogram_json(st.wakeup_latency)},
+      {"compute_us", histogram_json(st.compute)},
+      {"period_us", {{"min", us(st.period.min_ns())}, {"max", us(st.period.max_ns())}, {"mean", 1e-3 * st.period.mean_ns()}}},
+      {"plant_us", histogram_json(st.plant)},
+      {"telemetry_dropped", st.telemetry_dropped},
+      {"telemetry_messages", publisher.messages_published()},
+      {"log_errors", publisher.log_errors()},
+      {"faults", st.fault_bits},
+      {"fault_names", fault_names(st.fault_bits)},
+      {"fault_ticks", st.fault_ticks},
+      {"exit_reason", runtime::to_string(result.reason)},
+      {"exit_status", result.exit_status()},
+      {"clock", fast ? "fast" : "real_time"},
+      {"loop_time_s", st.loop_time_s},
+      {"wall_time_s", wall_s},
+      {"speedup", wall_s > 0.0 ? st.loop_time_s / wall_s : 0.0},
+      {"realtime", {{"requested", st.realtime.requested}, {"sched_fifo", st.realtime.fifo},
+                    {"priority", st.realtime.priority}, {"cpu", st.realtime.cpu},
+                    {"memory_locked", st.realtime.memory_locked}, {"refused", st.realtime.problems}}},
+      {"robot", s.info.name},
+      {"controller", s.controller_name},
+      {"task", s.task.name},
+      {"seed", s.sim.seed},
+      {"log", cli.log},
+  };
+  if (cli.json) {
+    std::printf("%s\n", out.dump().c_str());
+  } else {
+    std::printf("ended: %s after %lld ticks (%.3f s loop time, %.3f s wall, x%.1f)\n", runtime::to_string(result.reason),
+                static_cast<long long>(st.ticks), st.loop_time_s, wall_s, wall_s > 0 ? st.loop_time_s / wall_s : 0.0);
+    if (!fast) {
+      std::printf("wakeup latency: max %.1f us, p99.9 %.1f us; compute: max %.1f us, p99.9 %.1f us\n",
+                  us(st.wakeup_latency.max_ns()), us(st.wakeup_latency.quantile_ns(0.999)), us(st.compute.max_ns()),
+                  us(st.compute.quantile_ns(0.999)));
+      std::printf("overruns %lld, missed ticks %lld, telemetry dropped %lld\n", static_cast<long long>(st.overruns),
+                  static_cast<long long>(st.missed_ticks), static_cast<long long>(st.telemetry_dropped));
+    } else {
+      std::printf("compute: max %.1f us, p99.9 %.1f us; plant: mean %.1f us\n", us(st.compute.max_ns()),
+                  us(st.compute.quantile_ns(0.999)), 1e-3 * st.plant.mean_ns());
+    }
+    if (st.fault_bits != 0U) std::printf("faults: %s\n", fault_names(st.fault_bits).dump().c_str());
+    if (!cli.log.empty()) std::printf("log: %s\n", cli.log.c_str());
+  }
+  std::fflush(stdout);
+  return result.exit_status();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace backdrive;
+  CLI::App app{"backdrive-run: the 1 kHz impedance-control loop on a simulated (or real) rehabilitation robot.\n"
+               "Without options: the demo (simulated MIT-MANUS, simple impedance, simulated patient, clock task)."};
+  CliOptions cli;
+  auto* config_opt = app.add_option("--config", cli.config, "robot yaml (default: robots/manus.yaml)");
+  app.add_option("--hal", cli.hal, "device: sim (the simulated plant of the yaml's sim: section)")->capture_default_str();
+  app.add_option("--controller", cli.controller,
+                 "interaction law (default: the yaml's controller.name; known: " +
+                     [] {
+                       std::string s;
+                       for (const auto& n : controllers::controller_names()) s += (s.empty() ? "" : ", ") + n;
+                       return s;
+                     }() + ")");
+  app.add_option("--task", cli.task, "task layer: clock | hold (default: the yaml's task.name)");
+  app.add_option("--duration", cli.duration_s, "seconds of loop time; 0: until Ctrl-C")->capture_default_str();
+  app.add_flag("--fast", cli.fast, "simulated time, as fast as possible, deterministic (no sleeping)");
+  app.add_option("--seed", cli.seed, "seed of every random process (overrides sim.seed)");
+  app.add_option("--log", cli.log, "write an LCM event log (lcm-logplayer plays it)");
+  app.add_option("--lcm-url", cli.lcm_url, "LCM provider URL (default: LCM's own default; tests use memq://)");
+  app.add_option("--channel-prefix", cli.channel_prefix, "prefix of the channel names BD_STATE, BD_LOOP_STATS, BD_EVENT, BD_CONFIG");
+  app.add_flag("--json", cli.json, "print the run's statistics as one JSON object, the last line of stdout");
+  app.add_flag("--no-realtime", cli.no_realtime, "do not ask for SCHED_FIFO, mlockall and CPU affinity");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : kExitBadInput;
+  }
+  cli.config_given = config_opt->count() > 0;
+
+  Setup s;
+  try {
+    s.config = cli.config_given ? fs::path(cli.config) : default_config();
+    if (!fs::exists(s.config)) throw ConfigError(s.config.string(), "(file)", "does not exist");
+    if (!fs::is_regular_file(s.config)) throw ConfigError(s.config.string(), "(file)", "is not a regular file");
+    if (cli.hal != "sim") {
+      throw ConfigError("(command line)", "--hal", "unknown HAL '" + cli.hal + "' (known: sim)");
+    }
+    if (!(cli.duration_s >= 0.0)) {
+      throw ConfigError("(command line)", "--duration", "must be >= 0 s (0: until Ctrl-C)");
+    }
+    s.info = robots::read_robot_info(s.config);
+    const robots::AnyRobot robot = robots::load_robot(s.config);
+    s.controller_cfg = controllers::load_controller_config(s.config);
+    s.controller_name = cli.controller.empty() ? s.controller_cfg.name : cli.controller;
+    s.sim = hal::sim::load_sim_config(s.config);
+    if (cli.seed) s.sim.seed = *cli.seed;
+    s.loop = runtime::load_loop_options(s.config);
+    s.loop.duration_s = cli.duration_s;
+    s.loop.clock = cli.fast ? runtime::ClockMode::kFast : runtime::ClockMode::kRealTime;
+    if (cli.no_realtime) s.loop.realtime.enable = false;
+    s.loop.validate(s.config.string());
+    s.task = runtime::load_task_config(s.config);
+    if (!cli.task.empty()) {
+      s.task.name = cli.task;
+      s.task.file = "(command line) --task";
+      s.task.validate();
+    }
+    s.telemetry = telemetry::load_telemetry_options(s.config);
+    if (cli.lcm_url) s.telemetry.lcm_url = *cli.lcm_url;
+    if (cli.channel_prefix) s.telemetry.channel_prefix = *cli.channel_prefix;
+    s.telemetry.log_path = cli.log;
+    return std::visit([&](const auto& model) { return run_robot(model, s, cli); }, robot);
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "backdrive-run: error: %s\n", e.what());
+    return kExitBadInput;
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "backdrive-run: error: %s: %s\n", s.config.string().c_str(), e.what());
+    return kExitBadInput;
+  } catch (const std::runtime_error& e) {
+    std::fprintf(stderr, "backdrive-run: error: %s\n", e.what());
+    return kExitBadInput;
+  }
+}
