@@ -138,7 +138,9 @@ sim:
   EXPECT_NEAR(sh->scripted(0.5).position(0), 0.05, 1e-12);
   auto sine = make_environment<1>(parse(
       "sim:\n  environment:\n    type: scripted_hand\n    sine: {center: [0.1], amplitude: [0.02], frequency_hz: 2}\n"));
-  EXPECT_NEAR(dynamic_cast<ScriptedHand<1>*>(sine.get())->scripted(0.125).position(0), 0.12, 1e-12);
+  auto* sh1 = dynamic_cast<ScriptedHand<1>*>(sine.get());
+  ASSERT_NE(sh1, nullptr);
+  EXPECT_NEAR(sh1->scripted(0.125).position(0), 0.12, 1e-12);
 }
 
 TEST(SimConfig, BadInputNamesTheElement) {

@@ -435,6 +435,7 @@ class ScriptedHand final : public Environment<TaskDim> {
       return s;
     }
     const auto& w = p_.waypoints;
+    if (w.empty()) return s;  // (the constructor refuses this)
     if (t <= w.front().t) {
       s.position = w.front().position;
       return s;
