@@ -33,7 +33,7 @@
     <inertial>
       <origin xyz="0 0 0"/>
       <mass value="0.0"/>
-      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0.37669"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0.376618"/>
     </inertial>
   </link>
 
@@ -53,7 +53,7 @@
   <link name="handle">
     <inertial>
       <origin xyz="0 0 0"/>
-      <mass value="1.26619"/>
+      <mass value="1.266638"/>
       <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
     </inertial>
   </link>

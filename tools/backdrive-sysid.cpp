@@ -10,6 +10,7 @@
 
 #include "backdrive/analysis/manus_identification.hpp"
 #include "backdrive/config/error.hpp"
+#include "backdrive/robots/load.hpp"
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -165,6 +166,13 @@ int main(int argc, char** argv) {
   std::string variant = "endpoint-mass";
   std::vector<double> start;
   double tau_bound = ba::kManusTorqueBound004;
+  std::string robot = "manus";
+  std::string config;
+  bool builtin = false;
+  manus->add_option("--robot", robot, "robot whose five-bar geometry is used (robots/NAME.yaml)");
+  manus->add_option("--config", config, "robot yaml file to take the five-bar geometry from instead of --robot");
+  manus->add_flag("--builtin-geometry", builtin,
+                  "use the built-in parallelogram geometry (l1 = 0.4064 m, l2 = 0.51435 m) instead of a robot file");
   manus->add_flag("--json", json, "print the result as one JSON line (the last line of stdout)");
   manus->add_option("--write-yaml", yaml_file, "write the identified parameters and the analysis section to FILE");
   manus->add_option("--variant", variant, "model: endpoint-mass (default) or distal-mass")
@@ -190,7 +198,22 @@ int main(int argc, char** argv) {
       opt.start.r_c = start[3];
       if (start.size() > 4) opt.start.m_d = start[4];
     }
-    const backdrive::robots::FiveBar geometry = sysid::manus_geometry();
+    std::string geometry_source = "built-in parallelogram";
+    backdrive::robots::FiveBar geometry = sysid::manus_geometry();
+    if (!builtin) {
+      const std::filesystem::path yaml =
+          !config.empty() ? std::filesystem::path(config)
+                          : backdrive::robots::find_robot_yaml(
+                                robot, {std::filesystem::path(BACKDRIVE_SOURCE_DIR) / "robots",
+                                        std::filesystem::path(BACKDRIVE_INSTALL_ROBOTS_DIR)});
+      geometry = backdrive::robots::load_five_bar(yaml);
+      if (geometry.loop != backdrive::robots::FiveBarLoop::kParallelogram ||
+          (geometry.base[0] - geometry.base[1]).norm() > 1e-12 || geometry.base[0].norm() > 1e-12) {
+        throw backdrive::ConfigError(yaml.string(), "robot.five_bar.loop",
+                                     "manus-tables needs the coaxial parallelogram five-bar with the motor axis at the origin");
+      }
+      geometry_source = yaml.string();
+    }
     const auto result = sysid::identify_manus(geometry, opt);
     const auto table = sysid::flatten(opt.tables);
     const auto& best = result.chosen();
@@ -198,7 +221,7 @@ int main(int argc, char** argv) {
     if (!json) {
       std::cout << "MIT-MANUS identification from 004 Tables I and III (model: " << sysid::to_string(result.variant)
                 << ", parallelogram l1 = " << geometry.proximal_length[0] << " m, l2 = " << geometry.handle.norm()
-                << " m, torque bound " << opt.tau_bound << " N m)\n";
+                << " m from " << geometry_source << ", torque bound " << opt.tau_bound << " N m)\n";
       std::cout << "Convention: motor axis at the origin, P1 = (0, r_c), P2 on the y axis, P3..P9 clockwise.\n\n";
       for (const auto& f : result.fits) print_fit(f, result.variant, std::cout);
       std::cout << "\nKept: P2 " << (best.side == sysid::P2Side::kNear ? "nearer to" : "farther from")
@@ -214,6 +237,7 @@ int main(int argc, char** argv) {
       j["torque_bound"] = opt.tau_bound;
       j["l1"] = geometry.proximal_length[0];
       j["l2"] = geometry.handle.norm();
+      j["geometry"] = geometry_source;
       j["chosen"] = fit_json(best, result.variant, sysid::manus_clock(best.params.r_c, best.side, opt.radius));
       j["alternatives"] = nlohmann::json::array();
       for (const auto& f : result.fits) {

@@ -1,9 +1,17 @@
 // Identification of the MIT-MANUS inertial parameters from 004 Tables I and III.
+#include "backdrive/analysis/analysis_config.hpp"
 #include "backdrive/analysis/manus_identification.hpp"
+#include "backdrive/robots/load.hpp"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <unistd.h>
 
 namespace ba = backdrive::analysis;
 namespace sysid = backdrive::analysis::sysid;
@@ -109,4 +117,63 @@ TEST(SysidManusTables, ResidualIsZeroWhenTablesComeFromTheModel) {
   EXPECT_NEAR(f.params.i2, truth.i2, 1e-4);
   EXPECT_NEAR(f.params.m_e, truth.m_e, 1e-4);
   EXPECT_NEAR(f.params.r_c, truth.r_c, 1e-5);
+}
+
+TEST(SysidManusTables, ShippedManusModelCarriesTheIdentifiedParameters) {
+  // robots/manus.urdf/.yaml must hold what the identification gives (docs/identification.md).
+  const auto shipped = backdrive::robots::load_five_bar(std::filesystem::path(BACKDRIVE_SOURCE_DIR) / "robots/manus.yaml");
+  sysid::IdentificationOptions opt;
+  const auto r = sysid::identify_manus(shipped, opt);
+  const auto& f = r.chosen();
+  ASSERT_TRUE(f.ok);
+  EXPECT_LT(f.max_rel_error, 0.04);
+  const auto identified = sysid::with_inertia(shipped, f.params);
+  for (double q1 = 1.4; q1 < 3.8; q1 += 0.4) {
+    for (double q2 = -0.3; q2 < 2.0; q2 += 0.4) {
+      const Vector2 q(q1, q2);
+      const Matrix2 b_shipped = mass_matrix(shipped, q);
+      const Matrix2 b_fit = mass_matrix(identified, q);
+      EXPECT_LT((b_shipped - b_fit).norm() / b_fit.norm(), 1e-3) << "q = " << q.transpose();
+    }
+  }
+  // The shipped analysis section holds the identified clock centre and P2 choice.
+  const auto cfg = ba::load_analysis_config(std::filesystem::path(BACKDRIVE_SOURCE_DIR) / "robots/manus.yaml", 2);
+  EXPECT_NEAR(cfg.clock.centre.x(), 0.0, 1e-9);
+  EXPECT_NEAR(cfg.clock.centre.y(), f.params.r_c, 1e-3);
+  EXPECT_NEAR(cfg.clock.radius, 0.14, 1e-12);
+  EXPECT_NEAR(cfg.clock.p2_direction, -std::numbers::pi / 2.0, 1e-12);  // P2 nearer the motor axis
+}
+
+TEST(SysidManusTables, ToolConvergesFromPerturbedStartAndWritesYaml) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   std::filesystem::path(std::string("backdrive_test_sysid_").append(std::to_string(::getpid())));
+  std::filesystem::create_directories(dir);
+  const auto yaml = dir / "manus_identified.yaml";
+  const auto out = dir / "out.txt";
+  std::string cmd(BACKDRIVE_BIN_DIR);
+  cmd.append("/backdrive-sysid manus-tables --json --start 0.2,0.15,2.0,0.66 --write-yaml ")
+      .append(yaml.string())
+      .append(" >")
+      .append(out.string());
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  std::ifstream in(out);
+  std::string line;
+  std::string last;
+  while (std::getline(in, line)) {
+    if (!line.empty()) last = line;
+  }
+  const auto j = nlohmann::json::parse(last);
+  EXPECT_EQ(j.at("chosen").at("p2"), "near");
+  EXPECT_LT(j.at("chosen").at("max_rel_error").get<double>(), 0.04);
+  ASSERT_EQ(j.at("chosen").at("points").size(), 9u);
+  for (const auto& p : j.at("chosen").at("points")) {
+    for (const char* k : {"lambda_cond_rel_error", "lambda_norm_rel_error", "e_cond_rel_error", "e_norm_rel_error"}) {
+      EXPECT_LT(std::abs(p.at(k).get<double>()), 0.04) << p.at("name") << ' ' << k;
+    }
+  }
+  // The written analysis section loads and puts P1 at (0, r_c).
+  const auto cfg = ba::load_analysis_config(yaml, 2);
+  EXPECT_NEAR(cfg.clock.centre.y(), j.at("chosen").at("r_c").get<double>(), 1e-5);
+  EXPECT_NEAR(cfg.torque_bound[0], 14.0, 1e-12);
+  std::filesystem::remove_all(dir);
 }
