@@ -13,3 +13,7 @@
 #include "backdrive/controllers/controller_config.hpp"
 #include "backdrive/controllers/simple_impedance.hpp"
 #include "backdrive/controllers/factory.hpp"
+#include "backdrive/runtime/control_loop.hpp"
+#include "backdrive/runtime/clock_task.hpp"
+#include "backdrive/telemetry/publisher.hpp"
+#include "backdrive/telemetry/telemetry_config.hpp"

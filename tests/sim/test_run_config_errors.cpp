@@ -1,0 +1,115 @@
+// backdrive-run refuses a bad configuration with exit status 2 and a message
+// naming the problem, before any torque is written (it never starts the loop:
+// no "ended:" summary, no JSON line).
+#include "test_run_support.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+namespace backdrive::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+/// robots/manus.yaml with its URDF path made absolute and `edit` applied.
+template <class Edit>
+fs::path edited_manus(const std::string& name, Edit edit) {
+  YAML::Node root = YAML::LoadFile(source_path("robots/manus.yaml"));
+  root["robot"]["urdf"] = source_path("robots/") + root["robot"]["urdf"].as<std::string>();
+  edit(root);
+  const fs::path dir = temp_dir(name);
+  const fs::path file = dir / "robot.yaml";
+  std::ofstream(file) << YAML::Dump(root) << "\n";
+  return file;
+}
+
+void expect_refused(const ProcessResult& r, const std::string& needle) {
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find(needle), std::string::npos) << "stderr: " << r.err;
+  EXPECT_EQ(r.out.find("ended:"), std::string::npos) << "the loop must not have started";
+  EXPECT_EQ(r.out.find("\"ticks\""), std::string::npos);
+}
+
+TEST(RunConfigErrors, NonexistentConfig) {
+  const auto r = run_process({backdrive_run(), "--config", "/nonexistent/robot.yaml", "--fast", "--duration", "1",
+                              "--lcm-url", "memq://", "--json"});
+  expect_refused(r, "/nonexistent/robot.yaml");
+  EXPECT_NE(r.err.find("does not exist"), std::string::npos) << r.err;
+}
+
+TEST(RunConfigErrors, NegativeStiffness) {
+  const auto file = edited_manus("neg_stiffness", [](YAML::Node& root) {
+    root["controller"]["name"] = "simple";
+    root["controller"]["simple"]["stiffness"] = std::vector<double>{-200.0, 200.0};
+  });
+  const auto r = run_process({backdrive_run(), "--config", file.string(), "--fast", "--duration", "1", "--lcm-url",
+                              "memq://", "--json"});
+  expect_refused(r, "controller.simple.stiffness");
+  EXPECT_NE(r.err.find(file.string()), std::string::npos) << r.err;
+  fs::remove_all(file.parent_path());
+}
+
+TEST(RunConfigErrors, UnknownRobot) {
+  const auto file = edited_manus("unknown_robot", [](YAML::Node& root) { root["robot"]["type"] = "hexapod"; });
+  const auto r = run_process({backdrive_run(), "--config", file.string(), "--fast", "--duration", "1", "--lcm-url",
+                              "memq://", "--json"});
+  expect_refused(r, "robot.type");
+  EXPECT_NE(r.err.find("hexapod"), std::string::npos) << r.err;
+  fs::remove_all(file.parent_path());
+}
+
+TEST(RunConfigErrors, BadLoopTaskAndTelemetrySections) {
+  struct Case {
+    const char* name;
+    void (*edit)(YAML::Node&);
+    const char* element;
+  };
+  const Case cases[] = {
+      {"loop_rate", [](YAML::Node& r) { r["loop"]["rate_hz"] = -1000.0; }, "loop.rate_hz"},
+      {"loop_key", [](YAML::Node& r) { r["loop"]["rate"] = 1000.0; }, "loop.rate"},
+      {"task_name", [](YAML::Node& r) { r["task"]["name"] = "juggling"; }, "task.name"},
+      {"task_radius", [](YAML::Node& r) { r["task"]["clock"]["radius"] = -0.1; }, "task.clock.radius"},
+      {"telemetry_key", [](YAML::Node& r) { r["telemetry"]["colour"] = "red"; }, "telemetry.colour"},
+  };
+  for (const auto& c : cases) {
+    const auto file = edited_manus(c.name, c.edit);
+    const auto r = run_process({backdrive_run(), "--config", file.string(), "--fast", "--duration", "1", "--lcm-url",
+                                "memq://", "--json"});
+    SCOPED_TRACE(c.name);
+    expect_refused(r, c.element);
+    fs::remove_all(file.parent_path());
+  }
+}
+
+TEST(RunConfigErrors, BadCommandLine) {
+  auto r = run_process({backdrive_run(), "--config", source_path("robots/manus.yaml"), "--hal", "ethercat",
+                        "--duration", "1", "--lcm-url", "memq://"});
+  expect_refused(r, "--hal");
+  r = run_process({backdrive_run(), "--config", source_path("robots/manus.yaml"), "--controller", "nonsense",
+                   "--fast", "--duration", "1", "--lcm-url", "memq://"});
+  expect_refused(r, "unknown controller 'nonsense'");
+  r = run_process({backdrive_run(), "--config", source_path("robots/manus.yaml"), "--task", "nonsense", "--fast",
+                   "--duration", "1", "--lcm-url", "memq://"});
+  expect_refused(r, "unknown task 'nonsense'");
+  r = run_process({backdrive_run(), "--no-such-option"});
+  EXPECT_EQ(r.status, 2);
+  r = run_process({backdrive_run(), "--config", source_path("robots/manus.yaml"), "--fast", "--duration", "1",
+                   "--lcm-url", "memq://", "--log", "/nonexistent/dir/a.lcmlog"});
+  expect_refused(r, "/nonexistent/dir/a.lcmlog");
+}
+
+TEST(RunConfigErrors, HelpExitsZero) {
+  const auto r = run_process({backdrive_run(), "--help"});
+  EXPECT_EQ(r.status, 0);
+  for (const char* opt : {"--config", "--hal", "--controller", "--task", "--duration", "--fast", "--seed", "--log",
+                          "--lcm-url", "--channel-prefix", "--json"}) {
+    EXPECT_NE(r.out.find(opt), std::string::npos) << opt;
+  }
+}
+
+}  // namespace
+}  // namespace backdrive::test

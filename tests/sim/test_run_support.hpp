@@ -1,0 +1,93 @@
+#pragma once
+// Helpers for the tests that run the built backdrive-run (tests/sim/test_run_*.cpp):
+// start a process, capture its stdout and stderr, wait or signal it.
+
+#include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace backdrive::test {
+
+inline std::string backdrive_run() { return std::string(BACKDRIVE_BIN_DIR) + "/backdrive-run"; }
+inline std::string source_path(const std::string& rel) { return std::string(BACKDRIVE_SOURCE_DIR) + "/" + rel; }
+
+struct ProcessResult {
+  int status = -1;      // exit status, or 128 + signal if killed
+  std::string out;
+  std::string err;
+  double wall_s = 0.0;
+  std::string last_line() const {
+    std::string s = out;
+    while (!s.empty() && s.back() == '\n') s.pop_back();
+    const auto p = s.rfind('\n');
+    return p == std::string::npos ? s : s.substr(p + 1);
+  }
+};
+
+inline std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// Run argv (argv[0] is the program) with stdout/stderr to temp files. If
+/// signal_after_s > 0, send `sig` to the child after that many seconds.
+inline ProcessResult run_process(const std::vector<std::string>& argv, double signal_after_s = 0.0, int sig = SIGINT) {
+  namespace fs = std::filesystem;
+  static int counter = 0;
+  const fs::path dir = fs::temp_directory_path();
+  const std::string tag = std::to_string(getpid()) + "_" + std::to_string(counter++);
+  const fs::path out_file = dir / ("bd_run_out_" + tag);
+  const fs::path err_file = dir / ("bd_run_err_" + tag);
+  const auto t0 = std::chrono::steady_clock::now();
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int fo = open(out_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int fe = open(err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fo, 1);
+    dup2(fe, 2);
+    std::vector<char*> args;
+    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    execv(args[0], args.data());
+    _exit(127);
+  }
+  ProcessResult r;
+  if (pid < 0) return r;
+  if (signal_after_s > 0.0) {
+    std::this_thread::sleep_for(std::chrono::duration<double>(signal_after_s));
+    kill(pid, sig);
+  }
+  int st = 0;
+  waitpid(pid, &st, 0);
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+  r.out = slurp(out_file);
+  r.err = slurp(err_file);
+  fs::remove(out_file);
+  fs::remove(err_file);
+  return r;
+}
+
+/// A fresh temporary directory for one test.
+inline std::filesystem::path temp_dir(const std::string& name) {
+  const auto p = std::filesystem::temp_directory_path() / ("bd_" + name + "_" + std::to_string(getpid()));
+  std::filesystem::remove_all(p);
+  std::filesystem::create_directories(p);
+  return p;
+}
+
+}  // namespace backdrive::test
