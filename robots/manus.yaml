@@ -37,3 +37,33 @@ analysis:
     order: clockwise        # P3..P9 in 45-degree steps, seen from above
   torque_bound: [14, 14]    # N·m, 004 section IV.B (direct drive: the paper's and the physical bound agree)
   bound_convention: paper
+# Simulated plant, sensors and what holds the handle (--hal sim; docs/sim.md).
+# Sensor figures are assumptions (000 and 004 do not publish them).
+sim:
+  seed: 1
+  internal_rate_hz: 10000              # RK4
+  current_loop_time_constant_s: 0.0005
+  latency_ticks: 1                     # torque written at tick k acts during tick k+1
+  initial_handle_position: [0.0, 0.5792]   # the clock centre P1
+  plant:                               # the plant differs a little from the controller's model
+    mass_scale: 1.05
+    friction_scale: 1.0
+  encoder:
+    counts_per_rev: [262144, 262144]   # 18-bit (assumed): 12 µm at a 0.5 m lever
+  ft_sensor:
+    noise_std_N: 0.05
+    bias_N: [0.1, -0.05]
+    bandwidth_hz: 300
+    saturation_N: 130
+    yaw_deg: 0
+  environment:                         # the demo: a patient reaching for the clock targets
+    type: patient
+    strength_N: 15
+    onset_delay_s: 0.3
+    movement_duration_s: 1.5
+    drift_m: 0.01
+    tremor_amplitude_N: 0.3
+    tremor_frequency_hz: 6
+    stiffness: 300
+    damping: 20
+  faults: []

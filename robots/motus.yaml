@@ -27,3 +27,28 @@ analysis:
   torque_bound: [5, 5]      # 004's number: the 5 N·m motor peak torque, taken as the bound on the joint (belt) FORCE
   bound_convention: paper   # reproduces Tables II, IV (|E_v| = 2.59/5 = 0.52); --physical: the model's 200 N peak belt force
   note: "004 bounds the CBM-Motus joint forces by the motor's 5 N·m peak torque, read as 5 N; the physical peak belt force is 5 N·m / 0.025 m = 200 N (--physical)"
+# Simulated plant, sensors and what holds the handle (--hal sim; docs/sim.md).
+# Sensor figures are assumptions (004 does not publish them).
+sim:
+  seed: 1
+  internal_rate_hz: 10000
+  current_loop_time_constant_s: 0.0005
+  latency_ticks: 1
+  initial_handle_position: [0.0, 0.0]  # the clock centre P1
+  plant:
+    mass_scale: 1.05
+  encoder:
+    counts_per_metre: [50930, 50930]   # 8000 counts/rev on a 25 mm pulley (assumed)
+  ft_sensor:
+    noise_std_N: 0.05
+    bandwidth_hz: 300
+    saturation_N: 130
+  environment:
+    type: patient
+    strength_N: 15
+    onset_delay_s: 0.3
+    movement_duration_s: 1.5
+    drift_m: 0.01
+    tremor_amplitude_N: 0.3
+    tremor_frequency_hz: 6
+  faults: []

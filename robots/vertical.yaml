@@ -18,3 +18,20 @@ robot:
     smoothing_velocity: 0.005   # m/s
     # A measured position dependence (000 eq. (4): F_f(z, ż)) goes here, e.g.
     # coulomb_profile: [[0.0, 11.0], [0.18, 9.5], [0.36, 11.0]]
+# Simulated plant, sensors and what holds the handle (--hal sim; docs/sim.md).
+# Sensor figures are assumptions (000 does not publish them).
+sim:
+  seed: 1
+  internal_rate_hz: 10000
+  current_loop_time_constant_s: 0.0005
+  latency_ticks: 1
+  initial_handle_position: [0.18]      # middle of the 36 cm travel
+  encoder:
+    counts_per_rev: [8000]             # motor encoder (assumed): 2.4 µm of height per count
+  ft_sensor:
+    noise_std_N: 0.1
+    bandwidth_hz: 300
+    saturation_N: 300
+  environment:
+    type: none
+  faults: []

@@ -15,6 +15,7 @@
 #include "backdrive/trajectory/min_jerk.hpp"
 #include "backdrive/types.hpp"
 
+#include <Eigen/Geometry>  // cross() for 3-axis handles
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
