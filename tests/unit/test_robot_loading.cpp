@@ -73,6 +73,21 @@ class BrokenFiles : public ::testing::Test {
     std::ofstream(path(name), std::ios::trunc) << text;
   }
 
+  /// Replace the first `from` after `anchor` (both must occur) by `to`.
+  void edit_after(const std::string& name, const std::string& anchor, const std::string& from,
+                  const std::string& to) {
+    std::ifstream in(path(name));
+    std::stringstream s;
+    s << in.rdbuf();
+    std::string text = s.str();
+    const auto a = text.find(anchor);
+    ASSERT_NE(a, std::string::npos) << "'" << anchor << "' not in " << name;
+    const auto at = text.find(from, a);
+    ASSERT_NE(at, std::string::npos) << "'" << from << "' not after '" << anchor << "' in " << name;
+    text.replace(at, from.size(), to);
+    std::ofstream(path(name), std::ios::trunc) << text;
+  }
+
   /// Loading `yaml` fails with a ConfigError on file `file`, element containing
   /// `element` and problem containing `problem`.
   template <class Load>
@@ -215,17 +230,17 @@ TEST_F(BrokenFiles, UrdfRevoluteWithoutLimits) {
 }
 
 TEST_F(BrokenFiles, UrdfBadMass) {
-  edit("manus.urdf", "<mass value=\"1.26619\"/>", "<mass value=\"heavy\"/>");
+  edit_after("manus.urdf", "<link name=\"handle\">", "<mass value=\"", "<mass value=\"heavy\" was=\"");
   expect_error(any, "manus.yaml", "manus.urdf", "link 'handle'", "mass");
 }
 
 TEST_F(BrokenFiles, UrdfNegativeMass) {
-  edit("manus.urdf", "<mass value=\"1.26619\"/>", "<mass value=\"-1.26619\"/>");
+  edit_after("manus.urdf", "<link name=\"handle\">", "<mass value=\"", "<mass value=\"-");
   expect_error(any, "manus.yaml", "manus.urdf", "link 'handle' <inertial> <mass>", ">= 0");
 }
 
 TEST_F(BrokenFiles, UrdfInertiaNotPositiveSemiDefinite) {
-  edit("manus.urdf", "izz=\"0.37669\"", "izz=\"-0.37669\"");
+  edit_after("manus.urdf", "<link name=\"upper_arm\">", "izz=\"", "izz=\"-");
   expect_error(any, "manus.yaml", "manus.urdf", "link 'upper_arm' <inertial> <inertia>", "semi-definite");
 }
 
