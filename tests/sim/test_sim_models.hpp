@@ -125,3 +125,22 @@ static_assert(backdrive::RobotModel<Slider>);
 static_assert(backdrive::RobotModel<TwoLink>);
 
 }  // namespace simtest
+
+namespace simtest {
+
+/// TwoLink with the optional combined dynamics_terms() fast path of the plant.
+struct TwoLinkFast : TwoLink {};
+struct TwoLinkTerms {
+  Matrix<2> mass_matrix;
+  Vector<2> coriolis;
+  Vector<2> gravity;
+  Matrix<2, 2> jacobian;
+  Vector<2> position;
+};
+inline TwoLinkTerms dynamics_terms(const TwoLinkFast& m, const Vector<2>& q, const Vector<2>& qd) noexcept {
+  const TwoLink& b = m;
+  return {mass_matrix(b, q), coriolis(b, q, qd), gravity(b, q), jacobian(b, q), forward_kinematics(b, q)};
+}
+static_assert(backdrive::RobotModel<TwoLinkFast>);
+
+}  // namespace simtest

@@ -224,3 +224,35 @@ TEST(SimPlant, EnvironmentCoupledStepUsesTheEnvironment) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(SimPlant, DynamicsTermsFastPathGivesTheSameMotion) {
+  static_assert(backdrive::hal::sim::ProvidesDynamicsTerms<simtest::TwoLinkFast>);
+  static_assert(!backdrive::hal::sim::ProvidesDynamicsTerms<simtest::TwoLink>);
+  simtest::TwoLinkFast fast;
+  fast.g0 = 9.81;
+  simtest::TwoLink slow = fast;
+  JointState<2> x0;
+  x0.position << 0.3, 1.2;
+  x0.velocity << 0.5, -1.0;
+  Plant<simtest::TwoLinkFast> a(fast, PlantParams<2>{});
+  Plant<simtest::TwoLink> b(slow, PlantParams<2>{});
+  a.reset(x0);
+  b.reset(x0);
+  backdrive::hal::sim::SpringDamperWall<2>::Params wp;
+  wp.position = forward_kinematics(slow, x0.position) + Vector2(0.0, -0.02);
+  wp.normal << 0.0, 1.0;
+  backdrive::hal::sim::SpringDamperWall<2> wa(wp), wb(wp);
+  for (int k = 0; k < 2000; ++k) {
+    const Vector2 tau(std::sin(k * 0.01), 0.5);
+    a.step(tau, wa, k * 0.001, 0.001);
+    b.step(tau, wb, k * 0.001, 0.001);
+  }
+  EXPECT_NEAR((a.state().position - b.state().position).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((a.state().velocity - b.state().velocity).norm(), 0.0, 1e-10);
+  EXPECT_NEAR(a.work().environment, b.work().environment, 1e-9);
+  EXPECT_NE(a.work().environment, 0.0);  // the wall was touched
+}
+
+}  // namespace

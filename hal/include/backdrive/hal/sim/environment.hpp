@@ -44,6 +44,8 @@ class Environment {
   /// advance: the plant may then evaluate it at its RK4 stages (several calls
   /// per substep, at non-decreasing times).
   virtual bool stateless() const noexcept { return false; }
+  /// True when the force is always zero (free space): the plant skips the coupling.
+  virtual bool exerts_no_force() const noexcept { return false; }
   /// Energy stored in the environment's springs and masses [J] (0 for none).
   virtual double stored_energy() const noexcept { return 0.0; }
   virtual const char* name() const noexcept = 0;
@@ -105,6 +107,7 @@ class FreeSpace final : public Environment<TaskDim> {
   using VecX = Vector<TaskDim>;
   VecX force_world(double, const TaskState<TaskDim>&) noexcept override { return VecX::Zero(); }
   bool stateless() const noexcept override { return true; }
+  bool exerts_no_force() const noexcept override { return true; }
   const char* name() const noexcept override { return "none"; }
 };
 

@@ -30,6 +30,7 @@
 #include "backdrive/types.hpp"
 
 #include <Eigen/Cholesky>
+#include <concepts>
 #include <cmath>
 #include <limits>
 
@@ -42,6 +43,22 @@ double model_potential_energy(const M& m, const Q& q) noexcept {
   return potential_energy(m, q);
 }
 }  // namespace detail
+
+/// Optional fast path. A model may provide, found by ADL,
+///   T dynamics_terms(const M&, const Vector<kDof>& q, const Vector<kDof>& qd) noexcept
+/// returning a struct with members mass_matrix (B(q)), coriolis (C(q,q̇)·q̇),
+/// gravity (g(q)), jacobian (J(q)) and position (forward kinematics), computed
+/// together so that shared work (a five-bar's loop closure) is done once per
+/// RK4 stage instead of once per function. Without it the plant calls the
+/// concept's functions one by one; the results must be the same.
+template <class M>
+concept ProvidesDynamicsTerms = requires(const M& m, const Vector<M::kDof>& q) {
+  { dynamics_terms(m, q, q).mass_matrix } -> std::convertible_to<Matrix<M::kDof>>;
+  { dynamics_terms(m, q, q).coriolis } -> std::convertible_to<Vector<M::kDof>>;
+  { dynamics_terms(m, q, q).gravity } -> std::convertible_to<Vector<M::kDof>>;
+  { dynamics_terms(m, q, q).jacobian } -> std::convertible_to<Matrix<M::kTaskDim, M::kDof>>;
+  { dynamics_terms(m, q, q).position } -> std::convertible_to<Vector<M::kTaskDim>>;
+};
 
 template <int Dof>
 struct PlantParams {
@@ -111,9 +128,8 @@ class Plant {
     const double h = dt / n;
     set_command(tau_command);
     last_force_env_world_ = force_env_world;
-    for (int i = 0; i < n; ++i) {
-      substep([&force_env_world](double, const VecQ&, const VecQ&) { return force_env_world; }, time_, h);
-    }
+    const ConstantForce f{force_env_world, force_env_world.isZero(0.0)};
+    for (int i = 0; i < n; ++i) substep(f, time_, h);
   }
 
   /// Advances by dt [s] coupled to `env`; t0 is the time at the start of the
@@ -129,20 +145,19 @@ class Plant {
     const int n = substeps(dt);
     const double h = dt / n;
     set_command(tau_command);
-    if (env.stateless()) {
-      auto force = [&env, this](double t, const VecQ& q, const VecQ& qd) {
-        TaskState<kTaskDim> x;
-        x.position = forward_kinematics(model_, q);
-        x.velocity = jacobian(model_, q) * qd;
-        return VecX(env.force_world(t, x));
-      };
-      for (int i = 0; i < n; ++i) substep(force, t0 + i * h, h);
+    if (env.exerts_no_force()) {
+      const ConstantForce f{VecX::Zero(), true};
+      for (int i = 0; i < n; ++i) substep(f, t0 + i * h, h);
+      last_force_env_world_ = VecX::Zero();
+    } else if (env.stateless()) {
+      const StageEnvironment<TaskDim> f{env};
+      for (int i = 0; i < n; ++i) substep(f, t0 + i * h, h);
       last_force_env_world_ = env.force_world(t0 + dt, handle());  // at the final state
     } else {
       for (int i = 0; i < n; ++i) {
-        const VecX f = env.force_world(t0 + i * h, handle());
-        last_force_env_world_ = f;
-        substep([&f](double, const VecQ&, const VecQ&) { return f; }, t0 + i * h, h);
+        const VecX fi = env.force_world(t0 + i * h, handle());
+        last_force_env_world_ = fi;
+        substep(ConstantForce{fi, fi.isZero(0.0)}, t0 + i * h, h);
       }
     }
   }
@@ -232,24 +247,80 @@ class Plant {
     return tau_target_ + (tau0 - tau_target_) * a;
   }
 
-  Deriv deriv(const VecQ& q, const VecQ& qd, const VecQ& tau, const VecX& f_env) const noexcept {
+  // The force on the handle during a substep: held constant (ConstantForce) or
+  // asked of a stateless environment at every stage (StageEnvironment).
+  struct ConstantForce {
+    VecX f;
+    bool zero;
+  };
+  template <int TaskDim>
+  struct StageEnvironment {
+    Environment<TaskDim>& env;
+  };
+
+  struct Terms {
+    Matrix<kDof> mass = Matrix<kDof>::Identity();
+    VecQ coriolis = VecQ::Zero();
+    VecQ gravity = VecQ::Zero();
+    Matrix<kTaskDim, kDof> jacobian = Matrix<kTaskDim, kDof>::Zero();
+    VecX position = VecX::Zero();
+  };
+
+  // Model terms at (q, q̇); the Jacobian and handle position only when `kinematics`.
+  Terms terms(const VecQ& q, const VecQ& qd, bool kinematics) const noexcept {
+    Terms t;
+    if constexpr (ProvidesDynamicsTerms<M>) {
+      const auto d = dynamics_terms(model_, q, qd);
+      t.mass = d.mass_matrix;
+      t.coriolis = d.coriolis;
+      t.gravity = d.gravity;
+      t.jacobian = d.jacobian;
+      t.position = d.position;
+      (void)kinematics;
+    } else {
+      t.mass = mass_matrix(model_, q);
+      t.coriolis = coriolis(model_, q, qd);
+      t.gravity = gravity(model_, q);
+      if (kinematics) {
+        t.jacobian = jacobian(model_, q);
+        t.position = forward_kinematics(model_, q);
+      }
+    }
+    return t;
+  }
+
+  VecX stage_force(const ConstantForce& f, double, const Terms&, const VecQ&) const noexcept { return f.f; }
+  template <int TaskDim>
+  VecX stage_force(const StageEnvironment<TaskDim>& f, double t, const Terms& tm, const VecQ& qd) const noexcept {
+    TaskState<kTaskDim> x;
+    x.position = tm.position;
+    x.velocity = tm.jacobian * qd;
+    return f.env.force_world(t, x);
+  }
+  static bool needs_kinematics(const ConstantForce& f) noexcept { return !f.zero; }
+  template <int TaskDim>
+  static bool needs_kinematics(const StageEnvironment<TaskDim>&) noexcept { return true; }
+
+  template <class Force>
+  Deriv deriv(const VecQ& q, const VecQ& qd, const VecQ& tau, const Force& force, double t) const noexcept {
     const double s = params_.mass_scale;
-    const Matrix<kDof> B = s * mass_matrix(model_, q);
-    const VecQ tau_env = jacobian(model_, q).transpose() * f_env;
+    const bool kin = needs_kinematics(force);
+    const Terms tm = terms(q, qd, kin);
+    const VecX f_env = stage_force(force, t, tm, qd);
+    const VecQ tau_env = kin ? VecQ(tm.jacobian.transpose() * f_env) : VecQ::Zero();
     const VecQ fric = plant_friction(q, qd);
-    const VecQ rhs = tau + tau_env - s * coriolis(model_, q, qd) - fric -
-                     s * params_.gravity_scale * gravity(model_, q);
+    const VecQ rhs = tau + tau_env - s * tm.coriolis - fric - s * params_.gravity_scale * tm.gravity;
     Deriv d;
     d.qd = qd;
-    d.qdd = B.ldlt().solve(rhs);
+    d.qdd = (s * tm.mass).ldlt().solve(rhs);
     d.p_motor = tau.dot(qd);
     d.p_env = tau_env.dot(qd);
     d.p_fric = fric.dot(qd);
     return d;
   }
 
-  template <class ForceFn>
-  void substep(ForceFn&& force, double t, double h) noexcept {
+  template <class Force>
+  void substep(const Force& force, double t, double h) noexcept {
     const VecQ q0 = state_.position;
     const VecQ v0 = state_.velocity;
     const VecQ tau0 = tau_motor_;
@@ -257,13 +328,13 @@ class Plant {
     const VecQ tau_mid = motor_torque_at(tau0, 0.5 * h);
     const VecQ tau_end = motor_torque_at(tau0, h);
 
-    const Deriv k1 = deriv(q0, v0, tau_start, force(t, q0, v0));
+    const Deriv k1 = deriv(q0, v0, tau_start, force, t);
     const VecQ q2 = q0 + 0.5 * h * k1.qd, v2 = v0 + 0.5 * h * k1.qdd;
-    const Deriv k2 = deriv(q2, v2, tau_mid, force(t + 0.5 * h, q2, v2));
+    const Deriv k2 = deriv(q2, v2, tau_mid, force, t + 0.5 * h);
     const VecQ q3 = q0 + 0.5 * h * k2.qd, v3 = v0 + 0.5 * h * k2.qdd;
-    const Deriv k3 = deriv(q3, v3, tau_mid, force(t + 0.5 * h, q3, v3));
+    const Deriv k3 = deriv(q3, v3, tau_mid, force, t + 0.5 * h);
     const VecQ q4 = q0 + h * k3.qd, v4 = v0 + h * k3.qdd;
-    const Deriv k4 = deriv(q4, v4, tau_end, force(t + h, q4, v4));
+    const Deriv k4 = deriv(q4, v4, tau_end, force, t + h);
     const double w = h / 6.0;
     state_.position = q0 + w * (k1.qd + 2.0 * k2.qd + 2.0 * k3.qd + k4.qd);
     state_.velocity = v0 + w * (k1.qdd + 2.0 * k2.qdd + 2.0 * k3.qdd + k4.qdd);
