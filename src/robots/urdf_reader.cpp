@@ -68,7 +68,8 @@ Inertia merged(const Inertia& a, const Inertia& b) {
   out.com = (a.mass * a.com + b.mass * b.com) / out.mass;
   auto shift = [&](const Inertia& x) {
     const Eigen::Vector3d d = x.com - out.com;
-    return Eigen::Matrix3d(x.inertia_com + x.mass * (d.squaredNorm() * Eigen::Matrix3d::Identity() - d * d.transpose()));
+    return Eigen::Matrix3d(x.inertia_com + x.mass * (d.squaredNorm() * Eigen::Matrix3d::Identity() -
+                                                     d * d.transpose()));
   };
   out.inertia_com = shift(a) + shift(b);
   return out;
@@ -76,13 +77,20 @@ Inertia merged(const Inertia& a, const Inertia& b) {
 
 const char* Urdf::type_name(int type) {
   switch (type) {
-    case urdf::Joint::REVOLUTE: return "revolute";
-    case urdf::Joint::CONTINUOUS: return "continuous";
-    case urdf::Joint::PRISMATIC: return "prismatic";
-    case urdf::Joint::FLOATING: return "floating";
-    case urdf::Joint::PLANAR: return "planar";
-    case urdf::Joint::FIXED: return "fixed";
-    default: return "unknown";
+    case urdf::Joint::REVOLUTE:
+      return "revolute";
+    case urdf::Joint::CONTINUOUS:
+      return "continuous";
+    case urdf::Joint::PRISMATIC:
+      return "prismatic";
+    case urdf::Joint::FLOATING:
+      return "floating";
+    case urdf::Joint::PLANAR:
+      return "planar";
+    case urdf::Joint::FIXED:
+      return "fixed";
+    default:
+      return "unknown";
   }
 }
 
@@ -103,7 +111,8 @@ Urdf Urdf::load(const std::filesystem::path& path) {
   TiXmlDocument doc;
   doc.Parse(xml.c_str());
   if (doc.Error()) {
-    throw ConfigError(u.file_, "line " + std::to_string(doc.ErrorRow()), std::string("XML syntax: ") + doc.ErrorDesc());
+    throw ConfigError(u.file_, "line " + std::to_string(doc.ErrorRow()),
+                      std::string("XML syntax: ") + doc.ErrorDesc());
   }
   const TiXmlElement* root = doc.RootElement();
   if (root == nullptr || std::string(root->Value()) != "robot") {
@@ -131,13 +140,15 @@ Urdf Urdf::load(const std::filesystem::path& path) {
   return u;
 }
 
-const urdf::Joint& Urdf::joint(const std::string& name, const YamlSection& yaml, const std::string& key) const {
+const urdf::Joint& Urdf::joint(const std::string& name, const YamlSection& yaml,
+                               const std::string& key) const {
   const auto j = model_->getJoint(name);
   if (!j) yaml.fail(key, "the URDF " + file_ + " has no joint '" + name + "'");
   return *j;
 }
 
-const urdf::Link& Urdf::link(const std::string& name, const YamlSection& yaml, const std::string& key) const {
+const urdf::Link& Urdf::link(const std::string& name, const YamlSection& yaml,
+                             const std::string& key) const {
   const auto l = model_->getLink(name);
   if (!l) yaml.fail(key, "the URDF " + file_ + " has no link '" + name + "'");
   return *l;
@@ -147,22 +158,25 @@ Eigen::Isometry3d Urdf::origin(const urdf::Joint& j) const {
   const urdf::Pose& p = j.parent_to_joint_origin_transform;
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
   t.translation() << p.position.x, p.position.y, p.position.z;
-  t.linear() = Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z).normalized().toRotationMatrix();
+  t.linear() = Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z)
+                   .normalized()
+                   .toRotationMatrix();
   if (!finite(t)) fail(joint_element(j) + " <origin>", "expected finite xyz and rpy");
   return t;
 }
 
-Eigen::Vector3d Urdf::axis(const urdf::Joint& j) const {
-  return {j.axis.x, j.axis.y, j.axis.z};
-}
+Eigen::Vector3d Urdf::axis(const urdf::Joint& j) const { return {j.axis.x, j.axis.y, j.axis.z}; }
 
 const urdf::JointLimits& Urdf::limits(const urdf::Joint& j) const {
-  if (!j.limits) fail(joint_element(j) + " <limit>", "missing (expected lower, upper, effort, velocity)");
+  if (!j.limits)
+    fail(joint_element(j) + " <limit>", "missing (expected lower, upper, effort, velocity)");
   const auto& l = *j.limits;
-  if (!std::isfinite(l.lower) || !std::isfinite(l.upper) || !std::isfinite(l.effort) || !std::isfinite(l.velocity)) {
+  if (!std::isfinite(l.lower) || !std::isfinite(l.upper) || !std::isfinite(l.effort) ||
+      !std::isfinite(l.velocity)) {
     fail(joint_element(j) + " <limit>", "expected finite lower, upper, effort and velocity");
   }
-  if (l.effort < 0.0 || l.velocity < 0.0) fail(joint_element(j) + " <limit>", "effort and velocity must be >= 0");
+  if (l.effort < 0.0 || l.velocity < 0.0)
+    fail(joint_element(j) + " <limit>", "effort and velocity must be >= 0");
   return l;
 }
 
@@ -171,7 +185,8 @@ Inertia Urdf::own_inertia(const urdf::Link& l) const {
   if (!l.inertial) return in;
   const auto& i = *l.inertial;
   const std::string el = link_element(l) + " <inertial>";
-  if (!std::isfinite(i.mass) || i.mass < 0.0) fail(el + " <mass>", "expected a finite mass >= 0 kg");
+  if (!std::isfinite(i.mass) || i.mass < 0.0)
+    fail(el + " <mass>", "expected a finite mass >= 0 kg");
   Eigen::Matrix3d t;
   t << i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz;
   if (!t.allFinite()) fail(el + " <inertia>", "expected finite ixx..izz");
@@ -186,7 +201,9 @@ Inertia Urdf::own_inertia(const urdf::Link& l) const {
   Eigen::Isometry3d frame = Eigen::Isometry3d::Identity();
   frame.translation() << i.origin.position.x, i.origin.position.y, i.origin.position.z;
   frame.linear() = Eigen::Quaterniond(i.origin.rotation.w, i.origin.rotation.x, i.origin.rotation.y,
-                                      i.origin.rotation.z).normalized().toRotationMatrix();
+                                      i.origin.rotation.z)
+                       .normalized()
+                       .toRotationMatrix();
   if (!finite(frame)) fail(el + " <origin>", "expected finite xyz and rpy");
   return transformed(local, frame);
 }
@@ -205,7 +222,8 @@ Inertia Urdf::rigid_inertia(const urdf::Link& l, std::vector<std::string>* movin
   return total;
 }
 
-std::optional<Eigen::Isometry3d> Urdf::fixed_pose(const urdf::Link& root, const std::string& target) const {
+std::optional<Eigen::Isometry3d> Urdf::fixed_pose(const urdf::Link& root,
+                                                  const std::string& target) const {
   if (root.name == target) return Eigen::Isometry3d::Identity();
   for (const auto& j : root.child_joints) {
     if (j->type != urdf::Joint::FIXED) continue;

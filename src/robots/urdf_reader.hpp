@@ -5,8 +5,8 @@
 
 #include "yaml_section.hpp"
 
-#include <Eigen/Geometry>
 #include <urdf_model/model.h>
+#include <Eigen/Geometry>
 
 #include <filesystem>
 #include <memory>
@@ -37,8 +37,10 @@ class Urdf {
   const std::string& file() const noexcept { return file_; }
 
   /// The joint / link a yaml setting names; a missing one is an error on that setting.
-  const urdf::Joint& joint(const std::string& name, const YamlSection& yaml, const std::string& key) const;
-  const urdf::Link& link(const std::string& name, const YamlSection& yaml, const std::string& key) const;
+  const urdf::Joint& joint(const std::string& name, const YamlSection& yaml,
+                           const std::string& key) const;
+  const urdf::Link& link(const std::string& name, const YamlSection& yaml,
+                         const std::string& key) const;
 
   Eigen::Isometry3d origin(const urdf::Joint& j) const;
   Eigen::Vector3d axis(const urdf::Joint& j) const;
@@ -53,7 +55,8 @@ class Urdf {
   Inertia rigid_inertia(const urdf::Link& l, std::vector<std::string>* moving = nullptr) const;
   /// Pose of link `target` in the frame of `root` if target hangs from root
   /// through fixed joints only.
-  std::optional<Eigen::Isometry3d> fixed_pose(const urdf::Link& root, const std::string& target) const;
+  std::optional<Eigen::Isometry3d> fixed_pose(const urdf::Link& root,
+                                              const std::string& target) const;
 
   [[noreturn]] void fail(const std::string& element, const std::string& problem) const;
 

@@ -22,8 +22,9 @@ YamlSection::YamlSection(std::string file, YAML::Node node, std::string path)
     : file_(std::move(file)), node_(std::move(node)), path_(std::move(path)) {}
 
 void YamlSection::fail(const std::string& key, const std::string& problem) const {
-  throw ConfigError(file_, key.empty() ? (path_.empty() ? std::string("(document)") : path_) : element(key),
-                    problem);
+  throw ConfigError(
+      file_, key.empty() ? (path_.empty() ? std::string("(document)") : path_) : element(key),
+      problem);
 }
 
 YAML::Node YamlSection::raw(const std::string& key) const {
@@ -64,7 +65,8 @@ std::vector<std::string> YamlSection::words(const std::string& key, std::size_t 
   if (!node.IsDefined() || node.IsNull()) {
     fail(key, "missing (expected a list of " + std::to_string(n) + " names)");
   }
-  if (!node.IsSequence() || node.size() != n) fail(key, "expected a list of " + std::to_string(n) + " names");
+  if (!node.IsSequence() || node.size() != n)
+    fail(key, "expected a list of " + std::to_string(n) + " names");
   std::vector<std::string> out;
   for (std::size_t i = 0; i < n; ++i) {
     if (!node[i].IsScalar() || node[i].Scalar().empty()) {
@@ -75,22 +77,26 @@ std::vector<std::string> YamlSection::words(const std::string& key, std::size_t 
   return out;
 }
 
-double YamlSection::to_number(const YAML::Node& n, const std::string& elem, double lo, double hi) const {
+double YamlSection::to_number(const YAML::Node& n, const std::string& elem, double lo,
+                              double hi) const {
   if (!n.IsScalar()) throw ConfigError(file_, elem, "expected a number");
   double v = 0.0;
   if (!YAML::convert<double>::decode(n, v)) {
     throw ConfigError(file_, elem, "expected a number, got '" + n.Scalar() + "'");
   }
-  if (!std::isfinite(v)) throw ConfigError(file_, elem, "expected a finite number, got '" + n.Scalar() + "'");
+  if (!std::isfinite(v))
+    throw ConfigError(file_, elem, "expected a finite number, got '" + n.Scalar() + "'");
   if (v < lo || v > hi) {
-    throw ConfigError(file_, elem, describe(v) + " is outside the allowed range " + range_text(lo, hi));
+    throw ConfigError(file_, elem,
+                      describe(v) + " is outside the allowed range " + range_text(lo, hi));
   }
   return v;
 }
 
 double YamlSection::number(const std::string& key, double lo, double hi) const {
   const YAML::Node n = raw(key);
-  if (!n.IsDefined() || n.IsNull()) fail(key, "missing (expected a number in " + range_text(lo, hi) + ")");
+  if (!n.IsDefined() || n.IsNull())
+    fail(key, "missing (expected a number in " + range_text(lo, hi) + ")");
   return to_number(n, element(key), lo, hi);
 }
 
@@ -98,7 +104,8 @@ double YamlSection::number_or(const std::string& key, double fallback, double lo
   return has(key) ? number(key, lo, hi) : fallback;
 }
 
-std::vector<double> YamlSection::numbers(const std::string& key, std::size_t n, double lo, double hi) const {
+std::vector<double> YamlSection::numbers(const std::string& key, std::size_t n, double lo,
+                                         double hi) const {
   const YAML::Node node = raw(key);
   if (!node.IsDefined() || node.IsNull()) {
     fail(key, "missing (expected " + std::to_string(n) + " numbers in " + range_text(lo, hi) + ")");
@@ -114,8 +121,8 @@ std::vector<double> YamlSection::numbers(const std::string& key, std::size_t n, 
   return out;
 }
 
-std::vector<double> YamlSection::numbers_or(const std::string& key, std::vector<double> fallback, double lo,
-                                            double hi) const {
+std::vector<double> YamlSection::numbers_or(const std::string& key, std::vector<double> fallback,
+                                            double lo, double hi) const {
   return has(key) ? numbers(key, fallback.size(), lo, hi) : fallback;
 }
 
@@ -126,15 +133,17 @@ int YamlSection::sign_or(const std::string& key, int fallback) const {
   return v > 0 ? 1 : -1;
 }
 
-std::vector<std::pair<double, double>> YamlSection::pairs(const YAML::Node& node, const std::string& elem,
-                                                          double value_lo, double value_hi) const {
+std::vector<std::pair<double, double>> YamlSection::pairs(const YAML::Node& node,
+                                                          const std::string& elem, double value_lo,
+                                                          double value_hi) const {
   if (!node.IsSequence() || node.size() < 2) {
     throw ConfigError(file_, elem, "expected a list of at least 2 [position, value] pairs");
   }
   std::vector<std::pair<double, double>> out;
   for (std::size_t i = 0; i < node.size(); ++i) {
     const std::string e = elem + "[" + std::to_string(i) + "]";
-    if (!node[i].IsSequence() || node[i].size() != 2) throw ConfigError(file_, e, "expected a [position, value] pair");
+    if (!node[i].IsSequence() || node[i].size() != 2)
+      throw ConfigError(file_, e, "expected a [position, value] pair");
     const double p = to_number(node[i][0], e + "[0]", -1e6, 1e6);
     const double v = to_number(node[i][1], e + "[1]", value_lo, value_hi);
     if (!out.empty() && !(p > out.back().first)) {
@@ -166,10 +175,13 @@ YamlSection load_yaml_file(const std::filesystem::path& file) {
   } catch (const YAML::BadFile&) {
     throw ConfigError(name, "(file)", "cannot be opened");
   } catch (const YAML::Exception& e) {
-    throw ConfigError(name, "line " + std::to_string(e.mark.line + 1) + ", column " + std::to_string(e.mark.column + 1),
-                      "YAML syntax: " + e.msg);
+    throw ConfigError(
+        name,
+        "line " + std::to_string(e.mark.line + 1) + ", column " + std::to_string(e.mark.column + 1),
+        "YAML syntax: " + e.msg);
   }
-  if (!root.IsMap()) throw ConfigError(name, "(document)", "expected a map of sections at the top level");
+  if (!root.IsMap())
+    throw ConfigError(name, "(document)", "expected a map of sections at the top level");
   return YamlSection(name, root, "");
 }
 

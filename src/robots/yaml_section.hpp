@@ -22,7 +22,9 @@ class YamlSection {
 
   const std::string& file() const noexcept { return file_; }
   const std::string& path() const noexcept { return path_; }
-  std::string element(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+  std::string element(const std::string& key) const {
+    return path_.empty() ? key : path_ + "." + key;
+  }
 
   bool has(const std::string& key) const;
   YamlSection section(const std::string& key) const;  // a required map

@@ -12,7 +12,9 @@
 
 namespace backdrive::test {
 
-inline std::filesystem::path robots_dir() { return std::filesystem::path(BACKDRIVE_SOURCE_DIR) / "robots"; }
+inline std::filesystem::path robots_dir() {
+  return std::filesystem::path(BACKDRIVE_SOURCE_DIR) / "robots";
+}
 inline std::filesystem::path test_robots_dir() {
   return std::filesystem::path(BACKDRIVE_SOURCE_DIR) / "tests" / "data" / "robots";
 }
@@ -24,30 +26,35 @@ Matrix<M::kTaskDim, M::kDof> jacobian_fd(const M& m, const Vector<M::kDof>& q, d
   for (int i = 0; i < M::kDof; ++i) {
     Vector<M::kDof> dq = Vector<M::kDof>::Zero();
     dq[i] = h;
-    j.col(i) = (forward_kinematics(m, Vector<M::kDof>(q + dq)) - forward_kinematics(m, Vector<M::kDof>(q - dq))) / (2 * h);
+    j.col(i) = (forward_kinematics(m, Vector<M::kDof>(q + dq)) -
+                forward_kinematics(m, Vector<M::kDof>(q - dq))) /
+               (2 * h);
   }
   return j;
 }
 
 /// J̇ = d/dt J(q + t q̇) at t = 0.
 template <RobotModel M>
-Matrix<M::kTaskDim, M::kDof> jacobian_dot_fd(const M& m, const Vector<M::kDof>& q, const Vector<M::kDof>& qd,
-                                             double h = 1e-6) {
-  return (jacobian(m, Vector<M::kDof>(q + h * qd)) - jacobian(m, Vector<M::kDof>(q - h * qd))) / (2 * h);
+Matrix<M::kTaskDim, M::kDof> jacobian_dot_fd(const M& m, const Vector<M::kDof>& q,
+                                             const Vector<M::kDof>& qd, double h = 1e-6) {
+  return (jacobian(m, Vector<M::kDof>(q + h * qd)) - jacobian(m, Vector<M::kDof>(q - h * qd))) /
+         (2 * h);
 }
 
 /// Ḃ along q̇.
 template <RobotModel M>
 Matrix<M::kDof> mass_matrix_dot_fd(const M& m, const Vector<M::kDof>& q, const Vector<M::kDof>& qd,
                                    double h = 1e-6) {
-  return (mass_matrix(m, Vector<M::kDof>(q + h * qd)) - mass_matrix(m, Vector<M::kDof>(q - h * qd))) / (2 * h);
+  return (mass_matrix(m, Vector<M::kDof>(q + h * qd)) -
+          mass_matrix(m, Vector<M::kDof>(q - h * qd))) /
+         (2 * h);
 }
 
 /// The Coriolis/centrifugal vector straight from the Lagrangian:
 ///   c = d/dt(∂T/∂q̇) − ∂T/∂q at q̈ = 0 = Ḃq̇ − ½ ∂(q̇ᵀBq̇)/∂q.
 template <RobotModel M>
-Vector<M::kDof> coriolis_lagrange_fd(const M& m, const Vector<M::kDof>& q, const Vector<M::kDof>& qd,
-                                     double h = 1e-6) {
+Vector<M::kDof> coriolis_lagrange_fd(const M& m, const Vector<M::kDof>& q,
+                                     const Vector<M::kDof>& qd, double h = 1e-6) {
   Vector<M::kDof> dT;
   for (int i = 0; i < M::kDof; ++i) {
     Vector<M::kDof> dq = Vector<M::kDof>::Zero();
@@ -66,7 +73,9 @@ Vector<M::kDof> gravity_fd(const M& m, const Vector<M::kDof>& q, double h = 1e-6
   for (int i = 0; i < M::kDof; ++i) {
     Vector<M::kDof> dq = Vector<M::kDof>::Zero();
     dq[i] = h;
-    g[i] = (potential_energy(m, Vector<M::kDof>(q + dq)) - potential_energy(m, Vector<M::kDof>(q - dq))) / (2 * h);
+    g[i] = (potential_energy(m, Vector<M::kDof>(q + dq)) -
+            potential_energy(m, Vector<M::kDof>(q - dq))) /
+           (2 * h);
   }
   return g;
 }
@@ -91,7 +100,8 @@ struct EnergyRun {
 
 /// Classical RK4 on the frictionless, unforced dynamics.
 template <RobotModel M>
-EnergyRun integrate_energy(const M& m, Vector<M::kDof> q, Vector<M::kDof> qd, double duration, double dt) {
+EnergyRun integrate_energy(const M& m, Vector<M::kDof> q, Vector<M::kDof> qd, double duration,
+                           double dt) {
   using V = Vector<M::kDof>;
   EnergyRun run;
   run.e0 = total_energy(m, q, qd);

@@ -6,8 +6,8 @@
 #include "backdrive/robots/robots.hpp"
 #include "robot_checks.hpp"
 
-#include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
+#include <Eigen/Eigenvalues>
 
 #include <cmath>
 #include <numbers>
@@ -53,15 +53,19 @@ struct Case {
   FiveBar (*make)();
 };
 void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
-const Case kCases[] = {{"manus", manus}, {"manus_as_general", manus_as_general}, {"general", general}};
+const Case kCases[] = {
+    {"manus", manus}, {"manus_as_general", manus_as_general}, {"general", general}};
 
 class FiveBarModels : public ::testing::TestWithParam<Case> {};
 
 TEST_P(FiveBarModels, SatisfiesTheRobotModelConcept) {
   static_assert(RobotModel<FiveBar>);
-  static_assert(noexcept(forward_kinematics(std::declval<const FiveBar&>(), std::declval<const Vector2&>())));
-  static_assert(noexcept(mass_matrix(std::declval<const FiveBar&>(), std::declval<const Vector2&>())));
-  static_assert(noexcept(inverse_kinematics(std::declval<const FiveBar&>(), std::declval<const Vector2&>())));
+  static_assert(
+      noexcept(forward_kinematics(std::declval<const FiveBar&>(), std::declval<const Vector2&>())));
+  static_assert(
+      noexcept(mass_matrix(std::declval<const FiveBar&>(), std::declval<const Vector2&>())));
+  static_assert(
+      noexcept(inverse_kinematics(std::declval<const FiveBar&>(), std::declval<const Vector2&>())));
   SUCCEED();
 }
 
@@ -101,11 +105,13 @@ TEST_P(FiveBarModels, JacobianDotMatchesFiniteDifferences) {
   const Vector2 qd(0.7, -1.3);
   for (const Vector2& x : workspace_grid(m, 5)) {
     const Vector2 q = inverse_kinematics(m, x).q;
-    EXPECT_LT((jacobian_dot(m, q, qd) - test::jacobian_dot_fd(m, q, qd)).norm(), 1e-7) << x.transpose();
+    EXPECT_LT((jacobian_dot(m, q, qd) - test::jacobian_dot_fd(m, q, qd)).norm(), 1e-7)
+        << x.transpose();
     // ẍ = J q̈ + J̇ q̇: at q̈ = 0 the handle's acceleration is J̇ q̇.
     const double h = 1e-4;
     const Vector2 acc = (forward_kinematics(m, Vector2(q + h * qd)) - 2 * forward_kinematics(m, q) +
-                         forward_kinematics(m, Vector2(q - h * qd))) / (h * h);
+                         forward_kinematics(m, Vector2(q - h * qd))) /
+                        (h * h);
     EXPECT_LT((jacobian_dot(m, q, qd) * qd - acc).norm(), 1e-5);
   }
 }
@@ -138,7 +144,8 @@ TEST_P(FiveBarModels, CoriolisVectorMatchesTheLagrangian) {
     const Vector2 q = inverse_kinematics(m, x).q;
     const Vector2 c = coriolis(m, q, qd);
     EXPECT_LT((c - coriolis_matrix(m, q, qd) * qd).norm(), 1e-15);
-    EXPECT_LT((c - test::coriolis_lagrange_fd(m, q, qd)).norm(), 1e-7 * (1.0 + c.norm())) << x.transpose();
+    EXPECT_LT((c - test::coriolis_lagrange_fd(m, q, qd)).norm(), 1e-7 * (1.0 + c.norm()))
+        << x.transpose();
   }
 }
 
@@ -165,7 +172,9 @@ TEST_P(FiveBarModels, FrictionlessUnforcedMotionKeepsItsEnergy) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Models, FiveBarModels, ::testing::ValuesIn(kCases),
-                         [](const ::testing::TestParamInfo<Case>& p) { return std::string(p.param.name); });
+                         [](const ::testing::TestParamInfo<Case>& p) {
+                           return std::string(p.param.name);
+                         });
 
 // --- MIT-MANUS specifics ---------------------------------------------------
 
@@ -275,11 +284,15 @@ TEST(GeneralFiveBar, AlignedDistalLinksAreASingularityOfTheSecondKind) {
   // loop cannot be stretched straight: d + a1 + a2 = 0.65 m < b1 + b2.)
   const Vector2 u = (m.base[1] - m.base[0]).normalized();
   const double half = 0.5 * (m.base[1] - m.base[0]).norm();
-  const Vector2 tip = 0.5 * (m.base[0] + m.base[1]) + std::sqrt(0.25 * 0.25 - half * half) * planar::perp(u);
+  const Vector2 tip =
+      0.5 * (m.base[0] + m.base[1]) + std::sqrt(0.25 * 0.25 - half * half) * planar::perp(u);
   const Vector2 q_star(planar::angle_of(tip - m.base[0]) - m.proximal_offset[0],
                        planar::angle_of(tip - m.base[1]) - m.proximal_offset[1]);
-  ASSERT_LT((five_bar_detail::pose(m, q_star).elbow[0] - five_bar_detail::pose(m, q_star).elbow[1]).norm(), 1e-12);
-  for (const Vector2& dq : {Vector2(0.0, 0.0), Vector2(1e-9, 0.0), Vector2(1e-4, 0.0), Vector2(0.02, -0.01)}) {
+  ASSERT_LT((five_bar_detail::pose(m, q_star).elbow[0] - five_bar_detail::pose(m, q_star).elbow[1])
+                .norm(),
+            1e-12);
+  for (const Vector2& dq :
+       {Vector2(0.0, 0.0), Vector2(1e-9, 0.0), Vector2(1e-4, 0.0), Vector2(0.02, -0.01)}) {
     const Vector2 q = q_star + dq;
     EXPECT_TRUE(singularity(m, q).singular) << dq.transpose();
     EXPECT_TRUE(forward_kinematics(m, q).allFinite());
@@ -305,7 +318,8 @@ TEST(GeneralFiveBar, FrictionIsSmoothOddDissipativeAndPositionDependent) {
   EXPECT_EQ(friction(m, q, Vector2::Zero()), Vector2::Zero());
   // Smooth through zero: the slope at 0 is finite, F_c / v_s + b.
   const double h = 1e-7;
-  const double slope = (friction(m, q, Vector2(h, 0))[0] - friction(m, q, Vector2(-h, 0))[0]) / (2 * h);
+  const double slope =
+      (friction(m, q, Vector2(h, 0))[0] - friction(m, q, Vector2(-h, 0))[0]) / (2 * h);
   EXPECT_NEAR(slope, 0.1 / 0.02 + 0.01, 1e-6);
   // Joint 1's Coulomb level follows its profile (0.05 at q=0, 0.1 at 1.5 rad); joint 2 is flat.
   EXPECT_NEAR(friction(m, Vector2(0.0, 0.0), Vector2(10.0, 0.0))[0], 0.05 + 0.1, 1e-9);

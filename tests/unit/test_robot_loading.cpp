@@ -25,10 +25,13 @@ TEST(RobotFiles, EveryShippedRobotLoads) {
   }
   EXPECT_TRUE(std::holds_alternative<FiveBar>(load_robot(test::robots_dir() / "manus.yaml")));
   EXPECT_TRUE(std::holds_alternative<CartesianBelt>(load_robot(test::robots_dir() / "motus.yaml")));
-  EXPECT_TRUE(std::holds_alternative<ScrewModule>(load_robot(test::robots_dir() / "vertical.yaml")));
-  EXPECT_TRUE(std::holds_alternative<ManusVertical>(load_robot(test::robots_dir() / "manus_vertical.yaml")));
+  EXPECT_TRUE(
+      std::holds_alternative<ScrewModule>(load_robot(test::robots_dir() / "vertical.yaml")));
+  EXPECT_TRUE(std::holds_alternative<ManusVertical>(
+      load_robot(test::robots_dir() / "manus_vertical.yaml")));
   EXPECT_EQ(read_robot_info(test::robots_dir() / "manus.yaml").type, "five_bar");
-  EXPECT_EQ(read_robot_info(test::robots_dir() / "manus.yaml").urdf_file, test::robots_dir() / "manus.urdf");
+  EXPECT_EQ(read_robot_info(test::robots_dir() / "manus.yaml").urdf_file,
+            test::robots_dir() / "manus.urdf");
 }
 
 TEST(RobotFiles, FindRobotYamlResolvesNamesAndPaths) {
@@ -50,8 +53,9 @@ class BrokenFiles : public ::testing::Test {
  protected:
   void SetUp() override {
     std::random_device rd;
-    dir_ = fs::temp_directory_path() / ("backdrive-robots-" + std::to_string(rd()) + "-" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() /
+           ("backdrive-robots-" + std::to_string(rd()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::create_directories(dir_);
     for (const auto& entry : fs::directory_iterator(test::robots_dir())) {
       fs::copy_file(entry.path(), dir_ / entry.path().filename());
@@ -91,8 +95,8 @@ class BrokenFiles : public ::testing::Test {
   /// Loading `yaml` fails with a ConfigError on file `file`, element containing
   /// `element` and problem containing `problem`.
   template <class Load>
-  void expect_error(Load load, const std::string& yaml, const std::string& file, const std::string& element,
-                    const std::string& problem = "") {
+  void expect_error(Load load, const std::string& yaml, const std::string& file,
+                    const std::string& element, const std::string& problem = "") {
     try {
       load(path(yaml));
       ADD_FAILURE() << "no ConfigError for " << yaml;
@@ -115,7 +119,9 @@ class BrokenFiles : public ::testing::Test {
 
 // --- yaml ---------------------------------------------------------------------
 
-TEST_F(BrokenFiles, MissingYaml) { expect_error(any, "nothere.yaml", "nothere.yaml", "(file)", "cannot be opened"); }
+TEST_F(BrokenFiles, MissingYaml) {
+  expect_error(any, "nothere.yaml", "nothere.yaml", "(file)", "cannot be opened");
+}
 
 TEST_F(BrokenFiles, YamlSyntaxErrorGivesTheLine) {
   edit("manus.yaml", "    loop: parallelogram", "    loop: [parallelogram");
@@ -153,7 +159,8 @@ TEST_F(BrokenFiles, MisspelledSetting) {
 
 TEST_F(BrokenFiles, JointTheUrdfDoesNotHave) {
   edit("manus.yaml", "[shoulder, crank_joint]", "[shoulder, crank]");
-  expect_error(any, "manus.yaml", "manus.yaml", "robot.five_bar.actuated_joints[1]", "no joint 'crank'");
+  expect_error(any, "manus.yaml", "manus.yaml", "robot.five_bar.actuated_joints[1]",
+               "no joint 'crank'");
 }
 
 TEST_F(BrokenFiles, WrongListLength) {
@@ -163,12 +170,14 @@ TEST_F(BrokenFiles, WrongListLength) {
 
 TEST_F(BrokenFiles, NegativeFriction) {
   edit("manus.yaml", "coulomb: [0.3, 0.3]", "coulomb: [0.3, -0.3]");
-  expect_error(any, "manus.yaml", "manus.yaml", "robot.friction.coulomb[1]", "outside the allowed range");
+  expect_error(any, "manus.yaml", "manus.yaml", "robot.friction.coulomb[1]",
+               "outside the allowed range");
 }
 
 TEST_F(BrokenFiles, WordWhereANumberBelongs) {
   edit("vertical.yaml", "lead: 0.019", "lead: nineteen");
-  expect_error(any, "vertical.yaml", "vertical.yaml", "robot.screw_module.lead", "expected a number");
+  expect_error(any, "vertical.yaml", "vertical.yaml", "robot.screw_module.lead",
+               "expected a number");
 }
 
 TEST_F(BrokenFiles, BranchMustBeASign) {
@@ -199,17 +208,20 @@ TEST_F(BrokenFiles, WorkspaceOutsideTheJointLimits) {
 
 TEST_F(BrokenFiles, PeakBelowContinuous) {
   edit("manus.yaml", "peak_torque: [14, 14]", "peak_torque: [14, 10]");
-  expect_error(any, "manus.yaml", "manus.yaml", "robot.actuators.peak_torque", "below the continuous");
+  expect_error(any, "manus.yaml", "manus.yaml", "robot.actuators.peak_torque",
+               "below the continuous");
 }
 
 TEST_F(BrokenFiles, ComposedFileMissingItsMass) {
   edit("manus_vertical.yaml", "  carried_mass: 7.7", "  carried: 7.7");
-  expect_error(any, "manus_vertical.yaml", "manus_vertical.yaml", "robot.carried", "unknown setting");
+  expect_error(any, "manus_vertical.yaml", "manus_vertical.yaml", "robot.carried",
+               "unknown setting");
 }
 
 TEST_F(BrokenFiles, ComposedFileReportsThePartThatIsBroken) {
   edit("vertical.yaml", "nut_joint: lift", "nut_joint: lift2");
-  expect_error(any, "manus_vertical.yaml", "vertical.yaml", "robot.screw_module.nut_joint", "no joint 'lift2'");
+  expect_error(any, "manus_vertical.yaml", "vertical.yaml", "robot.screw_module.nut_joint",
+               "no joint 'lift2'");
 }
 
 // --- URDF ---------------------------------------------------------------------
@@ -230,7 +242,8 @@ TEST_F(BrokenFiles, UrdfRevoluteWithoutLimits) {
 }
 
 TEST_F(BrokenFiles, UrdfBadMass) {
-  edit_after("manus.urdf", "<link name=\"handle\">", "<mass value=\"", "<mass value=\"heavy\" was=\"");
+  edit_after("manus.urdf", "<link name=\"handle\">", "<mass value=\"",
+             "<mass value=\"heavy\" was=\"");
   expect_error(any, "manus.yaml", "manus.urdf", "link 'handle'", "mass");
 }
 
@@ -241,17 +254,23 @@ TEST_F(BrokenFiles, UrdfNegativeMass) {
 
 TEST_F(BrokenFiles, UrdfInertiaNotPositiveSemiDefinite) {
   edit_after("manus.urdf", "<link name=\"upper_arm\">", "izz=\"", "izz=\"-");
-  expect_error(any, "manus.yaml", "manus.urdf", "link 'upper_arm' <inertial> <inertia>", "semi-definite");
+  expect_error(any, "manus.yaml", "manus.urdf", "link 'upper_arm' <inertial> <inertia>",
+               "semi-definite");
 }
 
 TEST_F(BrokenFiles, UrdfWrongJointType) {
-  edit("manus.urdf", "<joint name=\"shoulder\" type=\"revolute\">", "<joint name=\"shoulder\" type=\"prismatic\">");
-  expect_error(any, "manus.yaml", "manus.urdf", "joint 'shoulder'", "expected revolute or continuous");
+  edit("manus.urdf", "<joint name=\"shoulder\" type=\"revolute\">",
+       "<joint name=\"shoulder\" type=\"prismatic\">");
+  expect_error(any, "manus.yaml", "manus.urdf", "joint 'shoulder'",
+               "expected revolute or continuous");
 }
 
 TEST_F(BrokenFiles, UrdfJointOutOfThePlane) {
-  edit("manus.urdf", "<child link=\"upper_arm\"/>\n    <origin xyz=\"0 0 0\" rpy=\"0 0 0\"/>\n    <axis xyz=\"0 0 1\"/>",
-       "<child link=\"upper_arm\"/>\n    <origin xyz=\"0 0 0\" rpy=\"0 0 0\"/>\n    <axis xyz=\"1 0 0\"/>");
+  edit("manus.urdf",
+       "<child link=\"upper_arm\"/>\n    <origin xyz=\"0 0 0\" rpy=\"0 0 0\"/>\n    <axis xyz=\"0 "
+       "0 1\"/>",
+       "<child link=\"upper_arm\"/>\n    <origin xyz=\"0 0 0\" rpy=\"0 0 0\"/>\n    <axis xyz=\"1 "
+       "0 0\"/>");
   expect_error(any, "manus.yaml", "manus.urdf", "joint 'shoulder' <axis>", "0 0 1");
 }
 
@@ -279,13 +298,15 @@ TEST_F(BrokenFiles, UrdfMimicDisagreesWithTheLead) {
 
 TEST_F(BrokenFiles, UrdfExtraMovingJointOnALink) {
   edit("manus.urdf", "  <link name=\"forearm_tail\"/>",
-       "  <link name=\"forearm_tail\"/>\n  <joint name=\"wrist\" type=\"continuous\"><parent link=\"forearm\"/>"
+       "  <link name=\"forearm_tail\"/>\n  <joint name=\"wrist\" type=\"continuous\"><parent "
+       "link=\"forearm\"/>"
        "<child link=\"hand\"/><axis xyz=\"0 0 1\"/></joint>\n  <link name=\"hand\"/>");
   expect_error(any, "manus.yaml", "manus.urdf", "joint 'wrist'", "distal link");
 }
 
 TEST_F(BrokenFiles, UrdfNotARobot) {
-  std::ofstream(path("manus.urdf"), std::ios::trunc) << "<?xml version=\"1.0\"?>\n<sdf version=\"1.6\"/>\n";
+  std::ofstream(path("manus.urdf"), std::ios::trunc)
+      << "<?xml version=\"1.0\"?>\n<sdf version=\"1.6\"/>\n";
   expect_error(any, "manus.yaml", "manus.urdf", "<robot>", "root");
 }
 

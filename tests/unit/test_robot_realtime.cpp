@@ -68,7 +68,8 @@ long allocations_during_ticks(const M& m, int n) {
     const Q qd = Q::Constant(0.1 * std::cos(0.02 * k));
     sink += forward_kinematics(m, q).sum() + jacobian(m, q).sum() + jacobian_dot(m, q, qd).sum() +
             mass_matrix(m, q).sum() + coriolis_matrix(m, q, qd).sum() + coriolis(m, q, qd).sum() +
-            gravity(m, q).sum() + friction(m, q, qd).sum() + potential_energy(m, q) + singularity(m, q).measure;
+            gravity(m, q).sum() + friction(m, q, qd).sum() + potential_energy(m, q) +
+            singularity(m, q).measure;
   }
   const long after = g_allocations.load();
   EXPECT_TRUE(std::isfinite(sink));

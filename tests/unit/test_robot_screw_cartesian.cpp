@@ -25,10 +25,11 @@ TEST(ScrewModule, LeadTravelAndApparentInertiaAreThePapers) {
   EXPECT_DOUBLE_EQ(m.lead, 0.019);
   EXPECT_NEAR(m.ratio(), 0.019 / (2 * std::numbers::pi), 1e-18);
   // One motor turn moves the nut 19 mm.
-  EXPECT_NEAR(forward_kinematics(m, Vector1(2 * std::numbers::pi))[0] - forward_kinematics(m, Vector1(0.0))[0],
+  EXPECT_NEAR(forward_kinematics(m, Vector1(2 * std::numbers::pi))[0] -
+                  forward_kinematics(m, Vector1(0.0))[0],
               0.019, 1e-15);
-  EXPECT_NEAR(m.apparent_mass(), 5.5, 1e-3);                             // "inertia around 5.5 kg"
-  EXPECT_NEAR(m.workspace_max[0] - m.workspace_min[0], 0.36, 1e-15);     // 36 cm of vertical motion
+  EXPECT_NEAR(m.apparent_mass(), 5.5, 1e-3);                          // "inertia around 5.5 kg"
+  EXPECT_NEAR(m.workspace_max[0] - m.workspace_min[0], 0.36, 1e-15);  // 36 cm of vertical motion
   EXPECT_NEAR((m.limits.q_max[0] - m.limits.q_min[0]) * m.ratio(), 0.36, 1e-12);
   EXPECT_NEAR(mass_matrix(m, Vector1(3.0))(0, 0), m.apparent_mass() * m.ratio() * m.ratio(), 1e-18);
   EXPECT_EQ(m.limits.tau_continuous[0], 0.5);
@@ -85,7 +86,8 @@ TEST(ScrewModule, InverseKinematicsInvertsWithinTheTravelOnly) {
 TEST(ScrewModule, FrictionlessUnforcedMotionKeepsItsEnergy) {
   const ScrewModule m = vertical();
   // Thrown upwards at 1 m/s from mid travel: it rises and falls under gravity.
-  const auto run = test::integrate_energy(m, Vector1(0.18 / m.ratio()), Vector1(1.0 / m.ratio()), 10.0, 1e-3);
+  const auto run =
+      test::integrate_energy(m, Vector1(0.18 / m.ratio()), Vector1(1.0 / m.ratio()), 10.0, 1e-3);
   EXPECT_LT(run.max_abs_drift / std::max(std::abs(run.e0), run.max_kinetic), 1e-6);
 }
 
@@ -97,10 +99,11 @@ TEST(CartesianBelt, IsCartesianWithAConstantIsotropicInertia) {
   const CartesianBelt m = motus();
   static_assert(RobotModel<CartesianBelt>);
   for (const Vector2& q : {Vector2(0, 0), Vector2(0.2, -0.1), Vector2(-0.27, 0.27)}) {
-    EXPECT_EQ(forward_kinematics(m, q), q);                  // 004 eq. (1)
-    EXPECT_EQ(jacobian(m, q), Matrix2::Identity());          // 004 eq. (2)
+    EXPECT_EQ(forward_kinematics(m, q), q);          // 004 eq. (1)
+    EXPECT_EQ(jacobian(m, q), Matrix2::Identity());  // 004 eq. (2)
     EXPECT_EQ(jacobian_dot(m, q, Vector2(1, 1)), Matrix2::Zero());
-    EXPECT_LT((mass_matrix(m, q) - 2.59 * Matrix2::Identity()).norm(), 1e-12);  // 004 eq. (6), Table II
+    EXPECT_LT((mass_matrix(m, q) - 2.59 * Matrix2::Identity()).norm(),
+              1e-12);  // 004 eq. (6), Table II
     EXPECT_EQ(coriolis(m, q, Vector2(1, -2)), Vector2::Zero());
     EXPECT_EQ(gravity(m, q), Vector2::Zero());
   }
@@ -108,7 +111,8 @@ TEST(CartesianBelt, IsCartesianWithAConstantIsotropicInertia) {
 
 TEST(CartesianBelt, ShaftInertiaIsMotorPlusSixPulleys) {
   const CartesianBelt m = motus();
-  EXPECT_NEAR(m.shaft_inertia[0], 2.0e-4 + 6 * 2.8125e-5, 1e-18);  // 004 eq. (4): I_m1 = I_m + 6 I_p
+  EXPECT_NEAR(m.shaft_inertia[0], 2.0e-4 + 6 * 2.8125e-5,
+              1e-18);  // 004 eq. (4): I_m1 = I_m + 6 I_p
   EXPECT_DOUBLE_EQ(m.pulley_radius, 0.025);
   EXPECT_NEAR(m.translating_mass[0], 2.0, 1e-15);
 }
@@ -160,7 +164,9 @@ TEST(ManusVertical, IsTheBlockDiagonalCompositeCarryingTheModule) {
   const Matrix2 jp = jacobian(planar_alone, qp);
   // The carried 7.7 kg adds m JᵀJ to the planar inertia.
   const Matrix3 b = mass_matrix(m, q);
-  EXPECT_LT((b.topLeftCorner<2, 2>() - mass_matrix(planar_alone, qp) - 7.7 * jp.transpose() * jp).norm(), 1e-12);
+  EXPECT_LT(
+      (b.topLeftCorner<2, 2>() - mass_matrix(planar_alone, qp) - 7.7 * jp.transpose() * jp).norm(),
+      1e-12);
   EXPECT_DOUBLE_EQ(b(2, 2), mass_matrix(screw, Vector1(q[2]))(0, 0));
   EXPECT_EQ(b(0, 2), 0.0);
   EXPECT_EQ(b(2, 1), 0.0);
@@ -178,13 +184,14 @@ TEST(ManusVertical, IsTheBlockDiagonalCompositeCarryingTheModule) {
 
 TEST(ManusVertical, InverseKinematicsComposes) {
   const ManusVertical m = manus_vertical();
-  for (const Vector3& x : {Vector3(0.0, 0.6, 0.1), Vector3(0.2, 0.45, 0.3), Vector3(-0.2, 0.75, 0.0)}) {
+  for (const Vector3& x :
+       {Vector3(0.0, 0.6, 0.1), Vector3(0.2, 0.45, 0.3), Vector3(-0.2, 0.75, 0.0)}) {
     const auto ik = inverse_kinematics(m, x);
     ASSERT_TRUE(ik.ok);
     EXPECT_LT((forward_kinematics(m, ik.q) - x).norm(), 1e-12);
   }
-  EXPECT_FALSE(inverse_kinematics(m, Vector3(0.0, 0.6, 0.4)).ok);   // above the travel
-  EXPECT_FALSE(inverse_kinematics(m, Vector3(0.0, 1.2, 0.1)).ok);   // out of planar reach
+  EXPECT_FALSE(inverse_kinematics(m, Vector3(0.0, 0.6, 0.4)).ok);  // above the travel
+  EXPECT_FALSE(inverse_kinematics(m, Vector3(0.0, 1.2, 0.1)).ok);  // out of planar reach
 }
 
 TEST(ManusVertical, FrictionlessUnforcedMotionKeepsItsEnergy) {

@@ -32,11 +32,11 @@ struct CartesianBelt {
   double pulley_radius = 0.025;                // R, m (004: 25 mm)
   Vector2 gravity_world = Vector2::Zero();     // in-plane gravity (0: horizontal table)
 
-  std::array<JointFriction, 2> joint_friction{};  // N, N·s/m
-  ActuatorLimits<2> limits{};                     // belt forces N, positions m, m/s
-  Vector2 motor_rated_torque = Vector2::Zero();   // N·m (004: 2)
-  Vector2 motor_peak_torque = Vector2::Zero();    // N·m (004: 5)
-  Vector2 torque_constant = Vector2::Zero();      // N·m/A (0: not given)
+  std::array<JointFriction, 2> joint_friction{};      // N, N·s/m
+  ActuatorLimits<2> limits{};                         // belt forces N, positions m, m/s
+  Vector2 motor_rated_torque = Vector2::Zero();       // N·m (004: 2)
+  Vector2 motor_peak_torque = Vector2::Zero();        // N·m (004: 5)
+  Vector2 torque_constant = Vector2::Zero();          // N·m/A (0: not given)
   Vector2 workspace_min = Vector2::Constant(-0.275);  // m (004: 550 mm square)
   Vector2 workspace_max = Vector2::Constant(0.275);
 
@@ -57,7 +57,9 @@ inline IkResult<2> inverse_kinematics(const CartesianBelt& m, const Vector2& x) 
   r.ok = xc == x;
   return r;
 }
-inline Matrix2 jacobian(const CartesianBelt&, const Vector2&) noexcept { return Matrix2::Identity(); }
+inline Matrix2 jacobian(const CartesianBelt&, const Vector2&) noexcept {
+  return Matrix2::Identity();
+}
 inline Matrix2 jacobian_dot(const CartesianBelt&, const Vector2&, const Vector2&) noexcept {
   return Matrix2::Zero();
 }
@@ -79,6 +81,8 @@ inline double potential_energy(const CartesianBelt& m, const Vector2& q) noexcep
 inline Vector2 friction(const CartesianBelt& m, const Vector2& q, const Vector2& qd) noexcept {
   return {m.joint_friction[0].force(q[0], qd[0]), m.joint_friction[1].force(q[1], qd[1])};
 }
-inline SingularityInfo singularity(const CartesianBelt&, const Vector2&) noexcept { return {false, 1.0}; }
+inline SingularityInfo singularity(const CartesianBelt&, const Vector2&) noexcept {
+  return {false, 1.0};
+}
 
 }  // namespace backdrive::robots

@@ -54,10 +54,10 @@ struct FiveBar {
 
   // --- geometry (world = base frame; the plane of motion is its x-y plane)
   std::array<Vector2, 2> base{Vector2::Zero(), Vector2::Zero()};  // B_i, m
-  Vector2 proximal_length = Vector2::Zero();  // a_i = |P_i − B_i|, m
-  Vector2 proximal_offset = Vector2::Zero();  // θ_i = q_i + offset_i, rad
-  Vector2 distal_length = Vector2::Zero();    // b_i = |C − P_i|, m
-  Vector2 handle = Vector2::Zero();           // H in the distal-1 frame, m
+  Vector2 proximal_length = Vector2::Zero();                      // a_i = |P_i − B_i|, m
+  Vector2 proximal_offset = Vector2::Zero();                      // θ_i = q_i + offset_i, rad
+  Vector2 distal_length = Vector2::Zero();                        // b_i = |C − P_i|, m
+  Vector2 handle = Vector2::Zero();                               // H in the distal-1 frame, m
   FiveBarLoop loop = FiveBarLoop::kGeneral;
   int assembly = 1;                    // general loop: C left (+1) or right (−1) of P₁→P₂
   std::array<int, 2> ik_branch{1, 1};  // [0]: P₁ left (+1)/right (−1) of B₁→H;
@@ -71,9 +71,9 @@ struct FiveBar {
   Vector2 gravity_world = Vector2::Zero();  // m/s², gravity's in-plane component
 
   // --- losses, limits, drives
-  std::array<JointFriction, 2> joint_friction{};  // N·m, N·m·s/rad, per actuated joint
-  ActuatorLimits<2> limits{};                     // N·m, rad, rad/s
-  Vector2 torque_constant = Vector2::Zero();      // N·m/A (0: not given)
+  std::array<JointFriction, 2> joint_friction{};    // N·m, N·m·s/rad, per actuated joint
+  ActuatorLimits<2> limits{};                       // N·m, rad, rad/s
+  Vector2 torque_constant = Vector2::Zero();        // N·m/A (0: not given)
   Vector2 workspace_min = Vector2::Constant(-1.0);  // task-space box, m
   Vector2 workspace_max = Vector2::Constant(1.0);
 
@@ -92,10 +92,10 @@ struct Pose {
   std::array<Vector2, 2> elbow{Vector2::Zero(), Vector2::Zero()};  // P_i
   Vector2 phi = Vector2::Zero();                                   // φ_i
   Vector2 closure = Vector2::Zero();                               // C
-  bool closed = true;       // the loop can be assembled at q
-  double loop_sin = 1.0;    // sin(φ₂ − φ₁); 1 for the parallelogram
-  Matrix2 dphi_dq = Matrix2::Zero();   // A = ∂φ/∂q
-  Matrix2 k_inverse = Matrix2::Zero(); // K⁻¹ (regularised at the singularity)
+  bool closed = true;                                              // the loop can be assembled at q
+  double loop_sin = 1.0;                // sin(φ₂ − φ₁); 1 for the parallelogram
+  Matrix2 dphi_dq = Matrix2::Zero();    // A = ∂φ/∂q
+  Matrix2 k_inverse = Matrix2::Zero();  // K⁻¹ (regularised at the singularity)
 };
 
 /// K⁻¹ with the determinant regularised, det/(det² + μ²): exact away from the
@@ -122,8 +122,8 @@ inline Pose pose(const FiveBar& m, const Vector2& q) noexcept {
     p.dphi_dq << 0.0, 1.0, 1.0, 0.0;
     return p;
   }
-  const auto c = intersect_circles(p.elbow[0], m.distal_length[0], p.elbow[1], m.distal_length[1],
-                                   m.assembly);
+  const auto c =
+      intersect_circles(p.elbow[0], m.distal_length[0], p.elbow[1], m.distal_length[1], m.assembly);
   p.closed = c.ok;
   p.closure = c.point;
   p.phi << angle_of(c.point - p.elbow[0]), angle_of(c.point - p.elbow[1]);
@@ -157,8 +157,8 @@ inline Matrix2 dphi_dq_dot(const FiveBar& m, const Pose& p, const Vector2& qd) n
 /// one link (0, 1: proximal links; 2, 3: distal links).
 struct PointKinematics {
   Vector2 position = Vector2::Zero();
-  Matrix2 jp = Matrix2::Zero();            // ∂position/∂q
-  RowVector2 jpsi = RowVector2::Zero();    // ∂(link angle)/∂q
+  Matrix2 jp = Matrix2::Zero();          // ∂position/∂q
+  RowVector2 jpsi = RowVector2::Zero();  // ∂(link angle)/∂q
   Matrix2 jp_dot = Matrix2::Zero();
   RowVector2 jpsi_dot = RowVector2::Zero();
 };
@@ -238,7 +238,8 @@ inline Matrix2 mass_matrix(const FiveBar& m, const Vector2& q) noexcept {
   Matrix2 b = m.rotor_inertia.asDiagonal();
   for (int link = 0; link < 4; ++link) {
     const PlanarBody& bd = five_bar_detail::body(m, link);
-    const auto k = five_bar_detail::point_kinematics(m, p, link, bd.com, Vector2::Zero(), Matrix2::Zero());
+    const auto k =
+        five_bar_detail::point_kinematics(m, p, link, bd.com, Vector2::Zero(), Matrix2::Zero());
     b.noalias() += bd.mass * k.jp.transpose() * k.jp;
     b.noalias() += bd.inertia_com * k.jpsi.transpose() * k.jpsi;
   }
@@ -268,7 +269,8 @@ inline Vector2 gravity(const FiveBar& m, const Vector2& q) noexcept {
   const auto p = five_bar_detail::pose(m, q);
   for (int link = 0; link < 4; ++link) {
     const PlanarBody& bd = five_bar_detail::body(m, link);
-    const auto k = five_bar_detail::point_kinematics(m, p, link, bd.com, Vector2::Zero(), Matrix2::Zero());
+    const auto k =
+        five_bar_detail::point_kinematics(m, p, link, bd.com, Vector2::Zero(), Matrix2::Zero());
     g.noalias() -= bd.mass * k.jp.transpose() * m.gravity_world;
   }
   return g;
@@ -280,7 +282,8 @@ inline double potential_energy(const FiveBar& m, const Vector2& q) noexcept {
   double v = 0.0;
   for (int link = 0; link < 4; ++link) {
     const PlanarBody& bd = five_bar_detail::body(m, link);
-    const auto k = five_bar_detail::point_kinematics(m, p, link, bd.com, Vector2::Zero(), Matrix2::Zero());
+    const auto k =
+        five_bar_detail::point_kinematics(m, p, link, bd.com, Vector2::Zero(), Matrix2::Zero());
     v -= bd.mass * m.gravity_world.dot(k.position);
   }
   return v;
@@ -296,8 +299,9 @@ inline SingularityInfo singularity(const FiveBar& m, const Vector2& q) noexcept 
       five_bar_detail::point_kinematics(m, p, 2, m.handle, Vector2::Zero(), Matrix2::Zero()).jp;
   SingularityInfo s;
   s.measure = p.closed ? five_bar_detail::sigma_min(j) : 0.0;
-  s.singular = !p.closed || !(s.measure >= m.singular_sigma_min) ||
-               (m.loop == FiveBarLoop::kGeneral && !(std::abs(p.loop_sin) >= m.singular_loop_sin_min));
+  s.singular =
+      !p.closed || !(s.measure >= m.singular_sigma_min) ||
+      (m.loop == FiveBarLoop::kGeneral && !(std::abs(p.loop_sin) >= m.singular_loop_sin_min));
   return s;
 }
 
@@ -306,7 +310,8 @@ inline SingularityInfo singularity(const FiveBar& m, const Vector2& q) noexcept 
 /// Angles are wrapped to within π of the middle of the joint limits.
 inline IkResult<2> inverse_kinematics(const FiveBar& m, const Vector2& x) noexcept {
   using namespace planar;
-  const auto p1 = intersect_circles(m.base[0], m.proximal_length[0], x, m.handle.norm(), m.ik_branch[0]);
+  const auto p1 =
+      intersect_circles(m.base[0], m.proximal_length[0], x, m.handle.norm(), m.ik_branch[0]);
   const double phi1 = angle_of(x - p1.point) - angle_of(m.handle);
   bool ok = p1.ok;
   Vector2 theta;
@@ -315,7 +320,8 @@ inline IkResult<2> inverse_kinematics(const FiveBar& m, const Vector2& x) noexce
     theta[1] = phi1;
   } else {
     const Vector2 c = p1.point + m.distal_length[0] * unit(phi1);
-    const auto p2 = intersect_circles(m.base[1], m.proximal_length[1], c, m.distal_length[1], m.ik_branch[1]);
+    const auto p2 =
+        intersect_circles(m.base[1], m.proximal_length[1], c, m.distal_length[1], m.ik_branch[1]);
     ok = ok && p2.ok;
     theta[1] = angle_of(p2.point - m.base[1]);
   }

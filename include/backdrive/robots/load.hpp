@@ -56,13 +56,21 @@ AnyRobot load_robot(const std::filesystem::path& yaml_file);
 template <class M>
 M load_model(const std::filesystem::path& yaml_file);
 template <>
-inline FiveBar load_model<FiveBar>(const std::filesystem::path& f) { return load_five_bar(f); }
+inline FiveBar load_model<FiveBar>(const std::filesystem::path& f) {
+  return load_five_bar(f);
+}
 template <>
-inline ScrewModule load_model<ScrewModule>(const std::filesystem::path& f) { return load_screw_module(f); }
+inline ScrewModule load_model<ScrewModule>(const std::filesystem::path& f) {
+  return load_screw_module(f);
+}
 template <>
-inline CartesianBelt load_model<CartesianBelt>(const std::filesystem::path& f) { return load_cartesian_belt(f); }
+inline CartesianBelt load_model<CartesianBelt>(const std::filesystem::path& f) {
+  return load_cartesian_belt(f);
+}
 template <>
-inline ManusVertical load_model<ManusVertical>(const std::filesystem::path& f) { return load_manus_vertical(f); }
+inline ManusVertical load_model<ManusVertical>(const std::filesystem::path& f) {
+  return load_manus_vertical(f);
+}
 
 /// Resolve `--robot NAME` to NAME.yaml: a path with a '/' or ending in .yaml is
 /// taken as given; otherwise the first of dirs holding NAME.yaml. Throws

@@ -18,7 +18,7 @@ struct ManusVertical {
   static constexpr int kDof = 3;
   static constexpr int kTaskDim = 3;
 
-  FiveBar planar{};         // includes the carried module mass at its handle
+  FiveBar planar{};  // includes the carried module mass at its handle
   ScrewModule vertical{};
   ActuatorLimits<3> limits{};  // planar's and vertical's, stacked
   Vector3 torque_constant = Vector3::Zero();
@@ -39,7 +39,8 @@ inline Vector3 stack(const Vector2& a, const Vector1& b) noexcept { return {a[0]
 }  // namespace composite_detail
 
 /// Stack two actuator-limit sets (planar first).
-inline ActuatorLimits<3> stack_limits(const ActuatorLimits<2>& a, const ActuatorLimits<1>& b) noexcept {
+inline ActuatorLimits<3> stack_limits(const ActuatorLimits<2>& a,
+                                      const ActuatorLimits<1>& b) noexcept {
   using composite_detail::stack;
   ActuatorLimits<3> l;
   l.tau_continuous = stack(a.tau_continuous, b.tau_continuous);
@@ -74,9 +75,11 @@ inline Matrix3 mass_matrix(const ManusVertical& m, const Vector3& q) noexcept {
   using namespace composite_detail;
   return blocks(mass_matrix(m.planar, qp(q)), mass_matrix(m.vertical, qz(q)));
 }
-inline Matrix3 coriolis_matrix(const ManusVertical& m, const Vector3& q, const Vector3& qd) noexcept {
+inline Matrix3 coriolis_matrix(const ManusVertical& m, const Vector3& q,
+                               const Vector3& qd) noexcept {
   using namespace composite_detail;
-  return blocks(coriolis_matrix(m.planar, qp(q), qp(qd)), coriolis_matrix(m.vertical, qz(q), qz(qd)));
+  return blocks(coriolis_matrix(m.planar, qp(q), qp(qd)),
+                coriolis_matrix(m.vertical, qz(q), qz(qd)));
 }
 inline Vector3 coriolis(const ManusVertical& m, const Vector3& q, const Vector3& qd) noexcept {
   return coriolis_matrix(m, q, qd) * qd;

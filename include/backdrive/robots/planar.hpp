@@ -13,9 +13,9 @@ namespace backdrive::robots {
 /// A rigid body moving in the plane: mass, centre of mass in the body's own
 /// frame, and its moment of inertia about the z axis through the centre of mass.
 struct PlanarBody {
-  double mass = 0.0;               // kg
-  Vector2 com = Vector2::Zero();   // m, body frame
-  double inertia_com = 0.0;        // kg·m², about z through the com
+  double mass = 0.0;              // kg
+  Vector2 com = Vector2::Zero();  // m, body frame
+  double inertia_com = 0.0;       // kg·m², about z through the com
 
   /// Moment of inertia about the body frame's origin (parallel-axis theorem).
   double inertia_origin() const noexcept { return inertia_com + mass * com.squaredNorm(); }
@@ -30,7 +30,9 @@ inline Vector2 perp(const Vector2& v) noexcept { return {-v.y(), v.x()}; }
 
 inline double angle_of(const Vector2& v) noexcept { return std::atan2(v.y(), v.x()); }
 
-inline double cross(const Vector2& a, const Vector2& b) noexcept { return a.x() * b.y() - a.y() * b.x(); }
+inline double cross(const Vector2& a, const Vector2& b) noexcept {
+  return a.x() * b.y() - a.y() * b.x();
+}
 
 inline Vector2 rotate(double angle, const Vector2& v) noexcept {
   const double c = std::cos(angle), s = std::sin(angle);
@@ -53,8 +55,8 @@ struct CircleIntersection {
 /// The point X with |X − a| = ra and |X − b| = rb on the side `side` (+1: left of
 /// the directed line a→b, −1: right). When the circles do not meet the height is
 /// clamped to zero (X on the line a–b): finite, flagged not ok.
-inline CircleIntersection intersect_circles(const Vector2& a, double ra, const Vector2& b, double rb,
-                                            int side) noexcept {
+inline CircleIntersection intersect_circles(const Vector2& a, double ra, const Vector2& b,
+                                            double rb, int side) noexcept {
   CircleIntersection out;
   const Vector2 ab = b - a;
   const double d = ab.norm();

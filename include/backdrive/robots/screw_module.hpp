@@ -27,14 +27,14 @@ struct ScrewModule {
   static constexpr int kDof = 1;
   static constexpr int kTaskDim = 1;
 
-  double lead = 0.019;           // m of nut travel per motor turn (000: 19 mm)
-  double z_offset = 0.0;         // m, handle height at q = 0
-  double moving_mass = 0.0;      // kg, what gravity pulls on (nut, carriage, handle)
-  double rotor_inertia = 0.0;    // kg·m², motor rotor + screw about the motor axis
+  double lead = 0.019;             // m of nut travel per motor turn (000: 19 mm)
+  double z_offset = 0.0;           // m, handle height at q = 0
+  double moving_mass = 0.0;        // kg, what gravity pulls on (nut, carriage, handle)
+  double rotor_inertia = 0.0;      // kg·m², motor rotor + screw about the motor axis
   double gravity_accel = 9.80665;  // m/s², along −z
 
-  JointFriction nut_friction{};  // at the nut: N, N·s/m, profile over z [m]
-  ActuatorLimits<1> limits{};    // motor: N·m, rad, rad/s (q range = travel / r)
+  JointFriction nut_friction{};               // at the nut: N, N·s/m, profile over z [m]
+  ActuatorLimits<1> limits{};                 // motor: N·m, rad, rad/s (q range = travel / r)
   Vector1 torque_constant = Vector1::Zero();  // N·m/A (0: not given)
   Vector1 workspace_min = Vector1::Zero();    // m, bottom of travel
   Vector1 workspace_max = Vector1::Constant(0.36);  // m, top of travel (000: 36 cm)
@@ -42,7 +42,9 @@ struct ScrewModule {
   /// Transmission ratio r = dz/dq [m/rad].
   double ratio() const noexcept { return lead / (2.0 * std::numbers::pi); }
   /// Inertia felt at the nut, M of 000 eq. (4) [kg].
-  double apparent_mass() const noexcept { return moving_mass + rotor_inertia / (ratio() * ratio()); }
+  double apparent_mass() const noexcept {
+    return moving_mass + rotor_inertia / (ratio() * ratio());
+  }
 };
 
 inline Vector1 forward_kinematics(const ScrewModule& m, const Vector1& q) noexcept {
@@ -58,7 +60,9 @@ inline IkResult<1> inverse_kinematics(const ScrewModule& m, const Vector1& x) no
   return r;
 }
 
-inline Matrix1 jacobian(const ScrewModule& m, const Vector1&) noexcept { return Matrix1(m.ratio()); }
+inline Matrix1 jacobian(const ScrewModule& m, const Vector1&) noexcept {
+  return Matrix1(m.ratio());
+}
 inline Matrix1 jacobian_dot(const ScrewModule&, const Vector1&, const Vector1&) noexcept {
   return Matrix1::Zero();
 }
