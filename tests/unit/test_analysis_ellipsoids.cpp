@@ -207,3 +207,28 @@ TEST(AnalysisClockTask, NinePointsAroundTheCentre) {
   EXPECT_EQ(ba::clock_point_name(0), "P1");
   EXPECT_EQ(ba::clock_point_name(8), "P9");
 }
+
+TEST(AnalysisEllipsoids, OneAndThreeDimensionalCases) {
+  // 1 DOF (the vertical screw module): Λ = B/J², E = J Λ / τ.
+  Matrix<1> j1;
+  j1 << 0.5;
+  Matrix<1> b1;
+  b1 << 2.0;
+  const auto m1 = ba::ellipsoid_metrics<1, 1>(j1, b1, Vector<1>::Constant(4.0));
+  ASSERT_FALSE(m1.singular);
+  EXPECT_NEAR(m1.lambda_norm, 8.0, 1e-12);
+  EXPECT_NEAR(m1.lambda_cond, 1.0, 1e-12);
+  EXPECT_NEAR(m1.e_norm, 0.5 * 8.0 / 4.0, 1e-12);
+  EXPECT_NEAR(m1.a_max_best, 1.0, 1e-12);
+  EXPECT_NEAR(m1.a_max_worst, 1.0, 1e-12);
+  // 3 DOF Cartesian: B = diag(1, 2, 4), J = I, bounds 1: the box is |a| ≤ (1, 1/2, 1/4).
+  Matrix<3> b3 = Matrix<3>::Zero();
+  b3.diagonal() << 1.0, 2.0, 4.0;
+  const auto m3 = ba::ellipsoid_metrics<3, 3>(Matrix<3>::Identity(), b3, Vector<3>::Ones());
+  ASSERT_FALSE(m3.singular);
+  EXPECT_NEAR(m3.lambda_norm, 4.0, 1e-12);
+  EXPECT_NEAR(m3.lambda_cond, 4.0, 1e-12);
+  EXPECT_NEAR(m3.e_cond, 4.0, 1e-12);
+  EXPECT_NEAR(m3.a_max_worst, 0.25, 1e-12);
+  EXPECT_NEAR(m3.a_max_best, std::sqrt(1.0 + 0.25 + 0.0625), 1e-12);
+}

@@ -141,10 +141,16 @@ EllipsoidMetrics<TaskDim, Dof> ellipsoid_metrics(const Matrix<TaskDim, Dof>& j, 
 
   // 004 eq. (15): E_v = N Jᵀ Λ_v with N = diag(1/τ_bound).
   out.e = tau_bound.cwiseInverse().asDiagonal() * j.transpose() * out.lambda;
-  const Eigen::JacobiSVD<Matrix<Dof, TaskDim>> svd(out.e);
-  const auto& s = svd.singularValues();  // descending
-  const double s_max = s(0);
-  const double s_min = s(TaskDim - 1);
+  double s_max = 0.0;
+  double s_min = 0.0;
+  if constexpr (TaskDim == 1) {
+    s_max = s_min = out.e.norm();  // one column: its norm is the only singular value
+  } else {
+    const Eigen::JacobiSVD<Matrix<Dof, TaskDim>> svd(out.e);
+    const auto& s = svd.singularValues();  // descending
+    s_max = s(0);
+    s_min = s(TaskDim - 1);
+  }
   if (!(s_max > 0.0) || s_min <= kSingularTolerance * s_max) {
     out = EllipsoidMetrics<TaskDim, Dof>{};
     return out;
