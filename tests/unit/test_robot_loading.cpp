@@ -10,6 +10,8 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace backdrive::robots {
 namespace {
@@ -308,6 +310,46 @@ TEST_F(BrokenFiles, UrdfNotARobot) {
   std::ofstream(path("manus.urdf"), std::ios::trunc)
       << "<?xml version=\"1.0\"?>\n<sdf version=\"1.6\"/>\n";
   expect_error(any, "manus.yaml", "manus.urdf", "<robot>", "root");
+}
+
+// --- robustness -----------------------------------------------------------------
+
+TEST_F(BrokenFiles, AnyOneLineDeletedGivesAModelOrAConfigError) {
+  // Never another exception type or a crash, whatever line of a robot file goes missing.
+  const std::pair<const char*, const char*> files[] = {
+      {"manus.yaml", "manus.yaml"},
+      {"manus.urdf", "manus.yaml"},
+      {"motus.yaml", "motus.yaml"},
+      {"motus.urdf", "motus.yaml"},
+      {"vertical.yaml", "vertical.yaml"},
+      {"vertical.urdf", "vertical.yaml"},
+      {"manus_vertical.yaml", "manus_vertical.yaml"}};
+  int errors = 0;
+  for (const auto& [file, yaml] : files) {
+    std::ifstream in(path(file));
+    std::vector<std::string> lines;
+    for (std::string l; std::getline(in, l);) lines.push_back(l);
+    in.close();
+    for (std::size_t drop = 0; drop < lines.size(); ++drop) {
+      {
+        std::ofstream out(path(file), std::ios::trunc);
+        for (std::size_t i = 0; i < lines.size(); ++i) {
+          if (i != drop) out << lines[i] << '\n';
+        }
+      }
+      try {
+        load_robot(path(yaml));
+      } catch (const ConfigError& e) {
+        ++errors;
+        EXPECT_FALSE(e.element().empty()) << file << " line " << drop + 1;
+      } catch (const std::exception& e) {
+        ADD_FAILURE() << file << " without line " << drop + 1 << ": " << e.what();
+      }
+    }
+    std::ofstream out(path(file), std::ios::trunc);
+    for (const auto& l : lines) out << l << '\n';
+  }
+  EXPECT_GT(errors, 50);  // most lines matter
 }
 
 }  // namespace
