@@ -21,8 +21,13 @@
 // (for a proportional C): the port is active, which is why NAC keeps the
 // natural inertia. docs/controllers/natural_admittance.md derives both.
 //
-// Discrete form (one tick of length dt, measured): e = v_r − ẋ is formed with
-// the model state of the previous tick, then v_r integrates this tick's force.
+// Discrete form (one tick of length dt, measured): the model is first advanced
+// over the tick that just ended, with the trapezoid of the F_e samples (what
+// the plant itself integrated over that tick) and the F_imp commanded on the
+// previous tick; then e = v_r − ẋ is formed at this sample. Integrating the
+// model with a force the plant did not feel (a filtered or a one-sided sample)
+// excites e with F_e and makes the port active against stiff environments, so
+// the F_e filter is off by default.
 // The integral term is clamped (anti-windup, integral_limit_N) and |e| is
 // bounded by max_velocity_error (so a blocked robot cannot wind the model up).
 
@@ -48,12 +53,14 @@ class NaturalAdmittance final : public Controller<M::kDof, M::kTaskDim> {
     Vector<kTask> stiffness = Vector<kTask>::Constant(100.0);    // K [N/m]
     Vector<kTask> damping = Vector<kTask>::Constant(10.0);       // B [N·s/m]
     double mass_scale = 1.0;                                     // μ = M_m / Λ [-]; < 1 is not passive
-    Vector<kTask> velocity_gain = Vector<kTask>::Constant(600.0);     // K_v [N·s/m]
-    Vector<kTask> integral_gain = Vector<kTask>::Constant(20000.0);   // K_i [N/m]
+    // Defaults are conservative for a ~1-5 kg handle inertia at 1 kHz (K_v·dt/Λ ≲ 0.3);
+    // each robot's yaml sets its own. A large K_i is not passive with friction (see docs).
+    Vector<kTask> velocity_gain = Vector<kTask>::Constant(400.0);     // K_v [N·s/m]
+    Vector<kTask> integral_gain = Vector<kTask>::Constant(800.0);     // K_i [N/m]
     double rolloff_hz = 150.0;                                   // ω_r/2π, 0 = none
     Vector<kTask> integral_limit_N = Vector<kTask>::Constant(40.0);   // |∫ K_i e| bound [N]
     double max_velocity_error = 0.3;                             // |v_r − ẋ| bound [m/s]
-    double force_cutoff_hz = 200.0;                              // F_e low-pass, 0 = none
+    double force_cutoff_hz = 0.0;                                // F_e low-pass, 0 = none (see above)
     bool gravity_compensation = true;
 
     void validate() const {
@@ -98,16 +105,25 @@ class NaturalAdmittance final : public Controller<M::kDof, M::kTaskDim> {
     integral_.setZero();
     rolloff_.reset(Vector<kTask>::Zero());
     force_filter_.reset(first.force_world);
+    f_e_prev_ = first.force_world;
+    f_imp_prev_ = impedance_force(first);
   }
 
   Output update(const Input& in, Seconds dt_s) noexcept override {
     Output out;
     const double dt = dt_s.count() > 0.0 ? dt_s.count() : 0.0;
     const Vector<kTask>& f_e = force_filter_.update(in.force_world, dt);
-    const Vector<kTask> f_imp = params_.stiffness.cwiseProduct(in.x_ref - in.task.position) +
-                                params_.damping.cwiseProduct(in.xd_ref - in.task.velocity);
+    const Vector<kTask> f_imp = impedance_force(in);
 
-    // Velocity compensator on the tracking error of the previous model state.
+    // Admittance model with the natural inertia, M_m v̇_r = F_e + F_imp, advanced over
+    // the tick that just ended: F_e by the trapezoid of its samples (what the plant
+    // integrated over that tick), F_imp as commanded on the previous tick.
+    mass_model_ = params_.mass_scale * task_inertia(model_, in.joint.position);
+    v_ref_ += dt * mass_model_.inverse() * (0.5 * (f_e + f_e_prev_) + f_imp_prev_);
+    f_e_prev_ = f_e;
+    f_imp_prev_ = f_imp;
+
+    // Velocity compensator on the tracking error at this sample.
     Vector<kTask> e = v_ref_ - in.task.velocity;
     const double e_norm = e.norm();
     if (e_norm > params_.max_velocity_error) {
@@ -117,10 +133,6 @@ class NaturalAdmittance final : public Controller<M::kDof, M::kTaskDim> {
     integral_ += dt * params_.integral_gain.cwiseProduct(e);
     integral_ = integral_.cwiseMax(-params_.integral_limit_N).cwiseMin(params_.integral_limit_N);
     const Vector<kTask> f_c = rolloff_.update(params_.velocity_gain.cwiseProduct(e) + integral_, dt);
-
-    // Admittance model with the natural inertia: M_m v̇_r = F_e + F_imp.
-    mass_model_ = params_.mass_scale * task_inertia(model_, in.joint.position);
-    v_ref_ += dt * mass_model_.inverse() * (f_e + f_imp);
 
     const Vector<kTask> f_a = f_imp + f_c;
     out.tau_joint.noalias() = jacobian(model_, in.joint.position).transpose() * f_a;
@@ -144,6 +156,13 @@ class NaturalAdmittance final : public Controller<M::kDof, M::kTaskDim> {
   Matrix<kTask> mass_model_ = Matrix<kTask>::Identity();
   LowPass<kTask> force_filter_;
   LowPass<kTask> rolloff_;
+  Vector<kTask> f_e_prev_ = Vector<kTask>::Zero();
+  Vector<kTask> f_imp_prev_ = Vector<kTask>::Zero();
+
+  Vector<kTask> impedance_force(const Input& in) const noexcept {
+    return params_.stiffness.cwiseProduct(in.x_ref - in.task.position) +
+           params_.damping.cwiseProduct(in.xd_ref - in.task.velocity);
+  }
 };
 
 }  // namespace backdrive::controllers

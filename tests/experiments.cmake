@@ -1,0 +1,14 @@
+# Every reproduction of tools/backdrive-experiments is a ctest test (label sim):
+# `backdrive-experiments run NAME --json` exits 0 iff all its checks pass.
+if(TARGET backdrive-experiments)
+  foreach(exp eq7 fig3 colgate nac manus-stiffness)
+    add_test(NAME experiment_${exp}
+             COMMAND $<TARGET_FILE:backdrive-experiments> run ${exp} --json
+             WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    set_tests_properties(experiment_${exp} PROPERTIES LABELS sim TIMEOUT 120)
+  endforeach()
+  add_test(NAME experiment_list COMMAND $<TARGET_FILE:backdrive-experiments> list)
+  set_tests_properties(experiment_list PROPERTIES LABELS sim)
+  add_test(NAME experiment_unknown_is_bad_input COMMAND $<TARGET_FILE:backdrive-experiments> run no-such-experiment)
+  set_tests_properties(experiment_unknown_is_bad_input PROPERTIES LABELS sim WILL_FAIL TRUE)
+endif()
