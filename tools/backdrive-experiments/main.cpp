@@ -45,15 +45,15 @@ namespace {
 using namespace backdrive;
 using namespace backdrive::experiments;
 
-nlohmann::json to_json(const Result& r) {
-  nlohmann::json checks = nlohmann::json::array();
+nlohmann::ordered_json to_json(const Result& r) {
+  nlohmann::ordered_json checks = nlohmann::ordered_json::array();
   for (const auto& c : r.checks) {
     checks.push_back({{"name", c.name},
                       {"measured", c.measured},
                       {"expected", c.expected},
                       {"tolerance", c.tolerance},
-                      {"kind", c.kind},
                       {"pass", c.pass},
+                      {"kind", c.kind},
                       {"source", c.source}});
   }
   return {{"experiment", r.experiment}, {"pass", r.pass()}, {"checks", checks}};
