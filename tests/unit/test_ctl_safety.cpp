@@ -138,7 +138,7 @@ TEST(Safety, EstopVelocityRangeSaturationDevice) {
   const Case cases[] = {
       {"estop", kFaultEstop, [](Fixture& f) { f.in.estop_pressed = true; }},
       {"velocity", kFaultVelocityLimit, [](Fixture& f) { f.set_state(0.0, 2.5, 0.0); }},
-      {"range", kFaultSensorRange, [](Fixture& f) { f.set_state(0.6, 0.0, 0.0); }},
+      {"range", kFaultSensorRange, [](Fixture& f) { f.set_state(0.7, 0.0, 0.0); }},  // q_max 0.5 + 10% of the range
       {"ft saturated", kFaultForceSaturated, [](Fixture& f) { f.set_state(0.0, 0.0, 150.0); }},
       {"device", kFaultDevice, [](Fixture& f) { f.in.device_ok = false; }},
   };

@@ -44,6 +44,9 @@
 //   SafetyEvent e; while (supervisor.pop_event(e)) log(e);
 // update(in, dt) (the Controller interface) supervises with the raw fields
 // derived from `in` (no e-stop, tick counter advanced by one per call).
+// When the loop runs the law itself, supervise_output(in, out) applies the
+// same checks to the law's output; controllers/supervisor_stage.hpp wraps that
+// as a runtime::SafetyStage for runtime::ControlLoop::set_safety().
 
 #include "backdrive/controller.hpp"
 #include "backdrive/controllers/law_support.hpp"
@@ -104,7 +107,8 @@ struct SafetyParams {
   double velocity_limit = 2.0;                // |ẋ| [m/s]
   Vector<Dof> q_min = Vector<Dof>::Constant(-1e9);
   Vector<Dof> q_max = Vector<Dof>::Constant(1e9);
-  double q_margin = 0.05;                     // beyond the joint range before a range fault
+  Vector<Dof> q_margin = Vector<Dof>::Constant(0.05);  // beyond the joint range before a range fault
+                                                       // (from_model: 10% of the range)
   Vector<TaskDim> workspace_min = Vector<TaskDim>::Constant(-1e9);  // m
   Vector<TaskDim> workspace_max = Vector<TaskDim>::Constant(1e9);
   double workspace_stiffness = 5000.0;        // N/m, wall beyond the box
@@ -128,7 +132,7 @@ struct SafetyParams {
     detail::check_range_each<Dof>(tau_limit, s, "tau_limit", 0.0, std::numeric_limits<double>::infinity());
     detail::check_range(force_limit_N, s, "force_limit_N", 0.0, 1e5);
     detail::check_range(velocity_limit, s, "velocity_limit", 0.0, 1e3);
-    detail::check_range(q_margin, s, "q_margin", 0.0, 1e3);
+    detail::check_range_each<Dof>(q_margin, s, "q_margin", 0.0, 1e9);
     detail::check_range(workspace_stiffness, s, "workspace_stiffness", 0.0, 1e7);
     detail::check_range(workspace_damping, s, "workspace_damping", 0.0, 1e5);
     detail::check_range(workspace_fault_depth, s, "workspace_fault_depth", 0.0, 10.0);
@@ -153,6 +157,10 @@ struct SafetyParams {
     p.qd_limit = model.limits.qd_max;
     p.q_min = model.limits.q_min;
     p.q_max = model.limits.q_max;
+    for (int i = 0; i < Dof; ++i) {
+      const double span = p.q_max[i] - p.q_min[i];
+      p.q_margin[i] = (std::isfinite(span) && span > 0.0 && span < 1e8) ? 0.1 * span : 0.05;
+    }
     if constexpr (requires { model.workspace_min; model.workspace_max; }) {
       p.workspace_min = model.workspace_min;
       p.workspace_max = model.workspace_max;
@@ -169,7 +177,7 @@ struct SafetyParams {
     p.force_limit_N = detail::read_scalar(cfg, s, "force_limit_N", p.force_limit_N);
     p.qd_limit = detail::read_vector<Dof>(cfg, s, "qd_limit", p.qd_limit);
     p.velocity_limit = detail::read_scalar(cfg, s, "velocity_limit", p.velocity_limit);
-    p.q_margin = detail::read_scalar(cfg, s, "q_margin", p.q_margin);
+    p.q_margin = detail::read_vector<Dof>(cfg, s, "q_margin", p.q_margin);
     p.workspace_min = detail::read_vector<TaskDim>(cfg, s, "workspace_min", p.workspace_min);
     p.workspace_max = detail::read_vector<TaskDim>(cfg, s, "workspace_max", p.workspace_max);
     p.workspace_stiffness = detail::read_scalar(cfg, s, "workspace_stiffness", p.workspace_stiffness);
@@ -208,6 +216,8 @@ class SafetySupervisor final : public Controller<M::kDof, M::kTaskDim> {
     if (!law_) throw ConfigError("controller.safety", "law", "no law to supervise");
     params_.validate();
   }
+  /// Without a law: for supervise_output() after a law the caller runs itself.
+  SafetySupervisor(const M& model, const Params& params) : model_(model), params_(params) { params_.validate(); }
 
   // --- Controller interface: supervision with raw fields derived from `in`.
   void reset(const Input& first) noexcept override {
@@ -218,7 +228,7 @@ class SafetySupervisor final : public Controller<M::kDof, M::kTaskDim> {
     stale_count_ = 0;
     own_tick_ = 0;
     q_valid_ = first.joint.position.allFinite() ? first.joint.position : Vector<kDof>::Zero();
-    law_->reset(first);
+    if (law_) law_->reset(first);
   }
   Output update(const Input& in, Seconds dt) noexcept override {
     SupInput s;
@@ -230,14 +240,65 @@ class SafetySupervisor final : public Controller<M::kDof, M::kTaskDim> {
     return supervise(s, dt);
   }
 
-  /// One supervised tick. noexcept, allocation-free; never returns |τ_i| > tau_limit_i.
+  /// One supervised tick: checks, the law (only while not in safe mode and the
+  /// inputs are valid), the workspace walls, the request checks, the latch and
+  /// the clamp. noexcept, allocation-free; never returns |τ_i| > tau_limit_i.
   Output supervise(const SupInput& s, Seconds dt) noexcept {
-    const Input& in = s.control;
     const std::uint32_t active = check_inputs(s);
     Output out;
+    const bool run_law = !safe_ && (active & kInputInvalid) == 0;
+    if (run_law && law_) out = law_->update(s.control, dt);
+    return finish(s, active, run_law, out);
+  }
+
+  /// The same checks when the law has already run (the real-time loop's safety
+  /// stage, runtime::SafetyStage): `out` holds the law's output and is replaced
+  /// by the supervised one.
+  void supervise_output(const SupInput& s, Output& out) noexcept {
+    const std::uint32_t active = check_inputs(s);
+    const bool law_valid = !safe_ && (active & kInputInvalid) == 0;
+    out = finish(s, active, law_valid, out);
+  }
+
+  /// Leave safe mode: only when no fault is active now. Resets the law from `in`.
+  bool reset_faults(const Input& in) noexcept {
+    if (!safe_) return true;
+    if (active_ != kFaultNone) return false;
+    safe_ = false;
+    latched_ = kFaultNone;
+    frozen_count_ = 0;
+    stale_count_ = 0;
+    if (law_) law_->reset(in);
+    push_event({in.time_s, kFaultNone, false});
+    return true;
+  }
+
+  /// Drain one event (oldest first). RT-safe.
+  bool pop_event(SafetyEvent& e) noexcept {
+    if (count_ == 0) return false;
+    e = events_[static_cast<std::size_t>(head_)];
+    head_ = (head_ + 1) % kEventCapacity;
+    --count_;
+    return true;
+  }
+  std::uint64_t dropped_events() const noexcept { return dropped_; }
+
+  bool safe_mode() const noexcept { return safe_; }
+  std::uint32_t fault_bits() const noexcept { return latched_; }
+  /// Faults detected on the last tick (not latched).
+  std::uint32_t active_faults() const noexcept { return active_; }
+  const Params& params() const noexcept { return params_; }
+  Base* law() noexcept { return law_.get(); }
+
+ private:
+  static constexpr std::uint32_t kInputInvalid = kFaultNaN | kFaultEncoderFrozen | kFaultStaleData |
+                                                 kFaultMissedTicks | kFaultDevice | kFaultEstop |
+                                                 kFaultSensorRange | kFaultForceSaturated;
+
+  Output finish(const SupInput& s, std::uint32_t active, bool law_valid, Output out) noexcept {
+    const Input& in = s.control;
     std::uint32_t request_faults = kFaultNone;
-    if (!safe_ && (active & kInputInvalid) == 0) {
-      out = law_->update(in, dt);
+    if (law_valid) {
       // Workspace boundary: a stiff damped wall beyond the box.
       const Vector<kTask> f_wall = workspace_force(in.task);
       if (f_wall.squaredNorm() > 0.0) {
@@ -260,52 +321,16 @@ class SafetySupervisor final : public Controller<M::kDof, M::kTaskDim> {
     }
     if (in.joint.position.allFinite() && (active & kFaultEncoderFrozen) == 0) q_valid_ = in.joint.position;
     if (safe_) {
-      const Vector<kTask> f_keep = out.support_force;
+      const double energy = out.passivity_energy_J;
       out = Output{};
-      out.support_force = f_keep;
+      out.passivity_energy_J = energy;
       out.tau_joint = safe_torque(in, active);
     }
     clamp_torque(out.tau_joint);
-    out.fault_bits = latched_;
-    out.safe_mode = safe_;
-    last_tau_ = out.tau_joint;
+    out.fault_bits |= latched_;
+    out.safe_mode = out.safe_mode || safe_;
     return out;
   }
-
-  /// Leave safe mode: only when no fault is active now. Resets the law from `in`.
-  bool reset_faults(const Input& in) noexcept {
-    if (!safe_) return true;
-    if (active_ != kFaultNone) return false;
-    safe_ = false;
-    latched_ = kFaultNone;
-    frozen_count_ = 0;
-    stale_count_ = 0;
-    law_->reset(in);
-    push_event({in.time_s, kFaultNone, false});
-    return true;
-  }
-
-  /// Drain one event (oldest first). RT-safe.
-  bool pop_event(SafetyEvent& e) noexcept {
-    if (count_ == 0) return false;
-    e = events_[static_cast<std::size_t>(head_)];
-    head_ = (head_ + 1) % kEventCapacity;
-    --count_;
-    return true;
-  }
-  std::uint64_t dropped_events() const noexcept { return dropped_; }
-
-  bool safe_mode() const noexcept { return safe_; }
-  std::uint32_t fault_bits() const noexcept { return latched_; }
-  /// Faults detected on the last tick (not latched).
-  std::uint32_t active_faults() const noexcept { return active_; }
-  const Params& params() const noexcept { return params_; }
-  Base& law() noexcept { return *law_; }
-
- private:
-  static constexpr std::uint32_t kInputInvalid = kFaultNaN | kFaultEncoderFrozen | kFaultStaleData |
-                                                 kFaultMissedTicks | kFaultDevice | kFaultEstop |
-                                                 kFaultSensorRange | kFaultForceSaturated;
 
   std::uint32_t check_inputs(const SupInput& s) noexcept {
     const Input& in = s.control;
@@ -320,8 +345,8 @@ class SafetySupervisor final : public Controller<M::kDof, M::kTaskDim> {
     if (!finite) f |= kFaultNaN;
     if (finite) {
       for (int i = 0; i < kDof; ++i) {
-        if (in.joint.position[i] < params_.q_min[i] - params_.q_margin ||
-            in.joint.position[i] > params_.q_max[i] + params_.q_margin) {
+        if (in.joint.position[i] < params_.q_min[i] - params_.q_margin[i] ||
+            in.joint.position[i] > params_.q_max[i] + params_.q_margin[i]) {
           f |= kFaultSensorRange;
         }
         if (std::abs(in.joint.velocity[i]) > params_.qd_limit[i]) f |= kFaultVelocityLimit;
@@ -451,7 +476,6 @@ class SafetySupervisor final : public Controller<M::kDof, M::kTaskDim> {
   Vector<kTask> frozen_force_ref_ = Vector<kTask>::Zero();
   int stale_count_ = 0;
   Vector<kDof> q_valid_ = Vector<kDof>::Zero();
-  Vector<kDof> last_tau_ = Vector<kDof>::Zero();
   std::array<SafetyEvent, kEventCapacity> events_{};
   int head_ = 0;
   int count_ = 0;
