@@ -67,3 +67,23 @@ sim:
     stiffness: 300
     damping: 20
   faults: []
+
+loop:                                  # the real-time loop (docs/runtime.md)
+  rate_hz: 1000
+  max_consecutive_overruns: 10         # this many overruns in a row -> safe stop
+  ramp_down_s: 0.2                     # torque ramp to zero on a stop
+  velocity_cutoff_hz: 50               # encoder velocity: backward difference + 1st-order low-pass
+  force_cutoff_hz: 30                  # interaction force: 1st-order low-pass
+  realtime: {enable: true, priority: 80, cpu: -1, lock_memory: true}
+
+telemetry:                             # LCM telemetry (docs/telemetry.md)
+  channel_prefix: ""
+  ring_capacity: 8192
+
+task:                                  # the task layer's reference (docs/runtime.md)
+  name: clock                          # clock | hold
+  clock:                               # centre: the handle's start position (sim.initial_handle_position)
+    radius: 0.14                         # m
+    targets: 8
+    move_time_s: 1.5                   # minimum-jerk movement time
+    dwell_time_s: 1.0
