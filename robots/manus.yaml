@@ -48,6 +48,8 @@ sim:
   plant:                               # the plant differs a little from the controller's model
     mass_scale: 1.05
     friction_scale: 1.0
+    joint_stop_stiffness: [2000, 2000]   # N·m/rad end stops at the URDF joint limits
+    joint_stop_damping: [20, 20]
   encoder:
     counts_per_rev: [262144, 262144]   # 18-bit (assumed): 12 µm at a 0.5 m lever
   ft_sensor:
@@ -87,3 +89,38 @@ task:                                  # the task layer's reference (docs/runtim
     targets: 8
     move_time_s: 1.5                   # minimum-jerk movement time
     dwell_time_s: 1.0
+# Interaction laws (controllers/, docs/controllers/*.md). `name` is the law
+# backdrive-run uses by default; each map holds one law's Params by field name.
+controller:
+  name: simple
+  simple:                     # 000 eq. (3), Cartesian form τ = Jᵀ(K(x₀ − x) + B(ẋ₀ − ẋ))
+    stiffness: [2000, 2000]   # N/m (000: "in excess of 2000 N/m"; backdrive-experiments manus-stiffness)
+    damping: [30, 30]         # N·s/m
+    gravity_compensation: 1
+  force-feedback:             # 000 eq. (5)-(7) in task space
+    stiffness: [200, 200]
+    damping: [10, 10]
+    force_gain: 1
+    force_cutoff_hz: 50
+    gravity_compensation: 1
+  nac:
+    stiffness: [200, 200]
+    damping: [10, 10]
+    mass_scale: 1.0
+    velocity_gain: [300, 300]   # N·s/m (the handle inertia is ~1-3 kg)
+    integral_gain: [600, 600]
+    rolloff_hz: 150
+    integral_limit_N: [10, 10]
+    force_cutoff_hz: 0
+    gravity_compensation: 1
+  passivity:
+    controller: 0             # observe only: simple impedance on MANUS is passive
+    max_damping: 500
+    max_force_N: 40
+  safety:
+    force_limit_N: 100
+    velocity_limit: 1.5
+    workspace_stiffness: 5000
+    workspace_damping: 50
+    workspace_fault_depth: 0.01
+    max_missed_ticks: 3

@@ -13,6 +13,9 @@ sim:
   current_loop_time_constant_s: 0.0005
   latency_ticks: 1
   initial_handle_position: [0.0, 0.5792, 0.18]
+  plant:
+    joint_stop_stiffness: [2000, 2000, 0.91]   # as in manus.yaml and vertical.yaml
+    joint_stop_damping: [20, 20, 0.0046]
   encoder:
     counts_per_rev: [262144, 262144, 8000]   # assumed, as in manus.yaml and vertical.yaml
   ft_sensor:
@@ -42,3 +45,34 @@ task:                                  # the task layer's reference (docs/runtim
     targets: 8
     move_time_s: 1.5                   # minimum-jerk movement time
     dwell_time_s: 1.0
+# Interaction laws (controllers/, docs/controllers/*.md), task space (x, y, z).
+controller:
+  name: simple
+  simple:
+    stiffness: [1000, 1000, 200]
+    damping: [20, 20, 20]
+    gravity_compensation: 1
+  force-feedback:
+    stiffness: [200, 200, 100]
+    damping: [10, 10, 20]
+    force_gain: 1
+    force_cutoff_hz: 50
+    gravity_compensation: 1
+  nac:
+    stiffness: [200, 200, 100]
+    damping: [10, 10, 10]
+    mass_scale: 1.0
+    velocity_gain: [300, 300, 600]
+    integral_gain: [600, 600, 1200]
+    rolloff_hz: 150
+    integral_limit_N: [10, 10, 40]
+    force_cutoff_hz: 0
+    gravity_compensation: 1
+  passivity:
+    controller: 1
+    max_damping: 1000
+    max_force_N: 60
+  safety:
+    force_limit_N: 250
+    velocity_limit: 1.5
+    max_missed_ticks: 3

@@ -37,6 +37,8 @@ sim:
   initial_handle_position: [0.0, 0.0]  # the clock centre P1
   plant:
     mass_scale: 1.05
+    joint_stop_stiffness: [100000, 100000]   # N/m end stops at the ends of the 550 mm travel
+    joint_stop_damping: [500, 500]
   encoder:
     counts_per_metre: [50930, 50930]   # 8000 counts/rev on a 25 mm pulley (assumed)
   ft_sensor:
@@ -72,3 +74,34 @@ task:                                  # the task layer's reference (docs/runtim
     targets: 8
     move_time_s: 1.5                   # minimum-jerk movement time
     dwell_time_s: 1.0
+# Interaction laws (controllers/, docs/controllers/*.md).
+controller:
+  name: simple
+  simple:
+    stiffness: [500, 500]
+    damping: [20, 20]
+    gravity_compensation: 1
+  force-feedback:
+    stiffness: [200, 200]
+    damping: [10, 10]
+    force_gain: 1
+    force_cutoff_hz: 50
+    gravity_compensation: 1
+  nac:
+    stiffness: [200, 200]
+    damping: [10, 10]
+    mass_scale: 1.0
+    velocity_gain: [300, 300]
+    integral_gain: [600, 600]
+    rolloff_hz: 150
+    integral_limit_N: [10, 10]
+    force_cutoff_hz: 0
+    gravity_compensation: 1
+  passivity:
+    controller: 0
+    max_damping: 500
+    max_force_N: 40
+  safety:
+    force_limit_N: 150
+    velocity_limit: 1.5
+    max_missed_ticks: 3

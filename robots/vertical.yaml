@@ -26,6 +26,9 @@ sim:
   current_loop_time_constant_s: 0.0005
   latency_ticks: 1
   initial_handle_position: [0.18]      # middle of the 36 cm travel
+  plant:
+    joint_stop_stiffness: [0.91]       # N·m/rad on the motor = 1e5 N/m at the nut (r = 19 mm / 2π)
+    joint_stop_damping: [0.0046]       # = 500 N·s/m at the nut
   encoder:
     counts_per_rev: [8000]             # motor encoder (assumed): 2.4 µm of height per count
   ft_sensor:
@@ -55,3 +58,40 @@ task:                                  # the task layer's reference (docs/runtim
     targets: 4
     move_time_s: 1.2                   # minimum-jerk movement time
     dwell_time_s: 1.0
+# Interaction laws (controllers/, docs/controllers/*.md). `name` is the law
+# backdrive-run uses by default; each map holds one law's Params by field name.
+# The values are those of the reproductions (backdrive-experiments eq7/fig3/nac).
+controller:
+  name: force-feedback
+  simple:                     # 000 eq. (3)
+    stiffness: [100]          # N/m
+    damping: [20]             # N·s/m
+    gravity_compensation: 1
+  force-feedback:             # 000 eq. (5)-(7): F_a = F_pd + K_f (F_pd + F_e)
+    stiffness: [100]
+    damping: [20]
+    force_gain: 5             # K_f (000: 5)
+    force_cutoff_hz: 50       # F_e low-pass
+    gravity_compensation: 1   # 0: gravity felt divided by 1 + K_f, as in eq. (7)
+  nac:                        # natural admittance (Newman, 000 [17])
+    stiffness: [100]
+    damping: [10]
+    mass_scale: 1.0           # model mass / natural inertia; < 1 is not passive
+    velocity_gain: [1500]     # N·s/m (K_v·dt/M ≈ 0.27 at 1 kHz)
+    integral_gain: [3000]     # N/m (small: a large K_i is not passive with friction)
+    rolloff_hz: 150
+    integral_limit_N: [40]
+    force_cutoff_hz: 0
+    gravity_compensation: 1
+  passivity:                  # Hannaford-Ryu observer (always) and controller
+    controller: 1             # on: K_f = 5 exceeds the module's m1/m2 = 0.57 (colgate)
+    max_damping: 3000         # N·s/m
+    max_force_N: 100
+  safety:                     # torque, joint and workspace limits come from the model
+    force_limit_N: 250        # endpoint force the law may ask for (gravity excluded)
+    velocity_limit: 0.9       # m/s (URDF lift velocity)
+    workspace_stiffness: 5000
+    workspace_damping: 50
+    workspace_fault_depth: 0.01
+    ft_saturation_N: 300      # the F/T sensor of sim.ft_sensor
+    max_missed_ticks: 3
