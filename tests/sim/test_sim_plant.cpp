@@ -256,3 +256,39 @@ TEST(SimPlant, DynamicsTermsFastPathGivesTheSameMotion) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(SimPlant, EndStopsHoldTheJointAndKeepTheEnergyBalance) {
+  simtest::Slider m;
+  m.limits.q_min << 0.0;
+  m.limits.q_max << 0.5;
+  PlantParams<1> p;
+  p.current_loop_time_constant_s = 0.0;
+  p.joint_stop_stiffness << 50000.0;
+  p.joint_stop_damping << 100.0;
+  Plant<simtest::Slider> plant(m, p);
+  JointState<1> x0;
+  x0.position << 0.2;
+  plant.reset(x0);
+  const double e0 = plant.total_energy();
+  for (int k = 0; k < 2000; ++k) plant.step(Vector1::Zero(), Vector1::Zero(), 0.001);  // falls onto the stop
+  EXPECT_NEAR(plant.state().position(0), -m.mass * m.g0 / 50000.0, 1e-5);
+  const auto& w = plant.work();
+  // (the damper's force jumps at contact, so RK4 is locally first order there: 1e-4 J of 4 J)
+  EXPECT_NEAR(plant.total_energy() - e0, w.motor + w.environment - w.dissipated, 1e-4);
+  EXPECT_GT(w.dissipated, 0.9 * m.mass * m.g0 * 0.2 - 0.5);  // the fall's energy went into friction and the stop
+  // Driven up into the upper stop with 300 N: held at q_max + (300 − m·g)/k.
+  for (int k = 0; k < 2000; ++k) plant.step(Vector1::Constant(300.0), Vector1::Zero(), 0.001);
+  EXPECT_NEAR(plant.state().position(0), 0.5 + (100.0 - m.mass * m.g0) / 50000.0, 2e-5);  // tau_peak 100
+}
+
+TEST(SimPlant, NoEndStopsByDefault) {
+  simtest::Slider m;
+  m.limits.q_min << 0.0;
+  Plant<simtest::Slider> plant(m, PlantParams<1>{});
+  for (int k = 0; k < 500; ++k) plant.step(Vector1::Zero(), Vector1::Zero(), 0.001);
+  EXPECT_LT(plant.state().position(0), -0.5);  // falls through: stops are opt-in
+}
+
+}  // namespace

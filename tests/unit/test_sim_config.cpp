@@ -64,6 +64,8 @@ sim:
     extra_viscous: [0.1, 0.2]
     extra_coulomb: 0.05
     tau_max: [8, 9]
+    joint_stop_stiffness: 500
+    joint_stop_damping: [5, 6]
   encoder:
     counts_per_rev: [4096, 0]
     counts_per_metre: [0, 100000]
@@ -104,6 +106,8 @@ sim:
   EXPECT_EQ(p.plant.mass_scale, 1.2);
   EXPECT_EQ(p.plant.extra_coulomb, Vector2(0.05, 0.05));  // scalar broadcast
   EXPECT_EQ(p.plant.tau_max, Vector2(8.0, 9.0));
+  EXPECT_EQ(p.plant.joint_stop_stiffness, Vector2(500.0, 500.0));
+  EXPECT_EQ(p.plant.joint_stop_damping, Vector2(5.0, 6.0));
   EXPECT_DOUBLE_EQ(p.encoder.quantum(0), 2.0 * 3.141592653589793 / 4096.0);
   EXPECT_DOUBLE_EQ(p.encoder.quantum(1), 1e-5);
   EXPECT_TRUE(p.encoder.measure_velocity);
@@ -153,6 +157,7 @@ TEST(SimConfig, BadInputNamesTheElement) {
                       "number");
   expect_config_error([] { parse("sim:\n  plant: {mass_scale: 0}\n"); }, "sim.plant.mass_scale");
   expect_config_error([] { parse("sim:\n  plant: {extra_viscous: [-1, 0]}\n"); }, "sim.plant.extra_viscous");
+  expect_config_error([] { parse("sim:\n  plant: {joint_stop_stiffness: -5}\n"); }, "sim.plant.joint_stop_stiffness");
   expect_config_error([] { parse("sim:\n  encoder: {measure_velocity: maybe}\n"); }, "sim.encoder.measure_velocity");
   expect_config_error([] { parse("sim:\n  ft_sensor: {saturation_N: 0}\n"); }, "sim.ft_sensor.saturation_N");
   expect_config_error([] { parse("sim:\n  environment: {type: trampoline}\n"); }, "sim.environment.type", "wall");

@@ -209,7 +209,7 @@ SimConfig parse_root(const YAML::Node& root, const std::string& file) {
            } else if (key == "plant") {
              p.each(v, at,
                     {"mass_scale", "gravity_scale", "friction_scale", "coulomb_velocity_scale", "extra_viscous",
-                     "extra_coulomb", "tau_max"},
+                     "extra_coulomb", "tau_max", "joint_stop_stiffness", "joint_stop_damping"},
                     [&](const std::string& k, const YAML::Node& w, const std::string& a) {
                       if (k == "mass_scale") cfg.plant.mass_scale = p.number_in(w, a, 0.0, inf, true);
                       if (k == "gravity_scale") cfg.plant.gravity_scale = p.number_in(w, a, 0.0, inf);
@@ -220,6 +220,8 @@ SimConfig parse_root(const YAML::Node& root, const std::string& file) {
                       if (k == "extra_viscous") cfg.plant.extra_viscous = p.numbers(w, a, 0.0);
                       if (k == "extra_coulomb") cfg.plant.extra_coulomb = p.numbers(w, a, 0.0);
                       if (k == "tau_max") cfg.plant.tau_max = p.numbers(w, a, 0.0);
+                      if (k == "joint_stop_stiffness") cfg.plant.joint_stop_stiffness = p.numbers(w, a, 0.0);
+                      if (k == "joint_stop_damping") cfg.plant.joint_stop_damping = p.numbers(w, a, 0.0);
                     });
            } else if (key == "encoder") {
              p.each(v, at, {"counts_per_rev", "counts_per_metre", "measure_velocity", "velocity_noise_std"},

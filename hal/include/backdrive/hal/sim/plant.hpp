@@ -30,8 +30,9 @@
 #include "backdrive/types.hpp"
 
 #include <Eigen/Cholesky>
-#include <concepts>
+#include <algorithm>
 #include <cmath>
+#include <concepts>
 #include <limits>
 
 namespace backdrive::hal::sim {
@@ -80,6 +81,10 @@ struct PlantParams {
   /// Extra Coulomb friction [N·m or N] per joint, smoothed by tanh(q̇/v_c).
   Vector<Dof> extra_coulomb = Vector<Dof>::Zero();
   double coulomb_velocity_scale = 1e-3;  // v_c [rad/s or m/s]
+  /// End stops at the model's joint limits [q_min, q_max]: beyond a limit by d
+  /// the stop pushes back with max(0, k·d − b·ḋ) (it only pushes). 0 = no stop.
+  Vector<Dof> joint_stop_stiffness = Vector<Dof>::Zero();  // N·m/rad or N/m
+  Vector<Dof> joint_stop_damping = Vector<Dof>::Zero();    // N·m·s/rad or N·s/m
 };
 
 /// Work integrals since reset() [J]: the energy balance of the plant is
@@ -87,7 +92,7 @@ struct PlantParams {
 struct PlantWork {
   double motor = 0.0;        // ∫ τ_motorᵀ q̇ dt
   double environment = 0.0;  // ∫ (Jᵀ F_env)ᵀ q̇ dt = ∫ F_envᵀ ẋ dt
-  double dissipated = 0.0;   // ∫ f_pᵀ q̇ dt (>= 0 for dissipative friction)
+  double dissipated = 0.0;   // ∫ f_pᵀ q̇ dt + the end stops' damping losses (>= 0)
 };
 
 template <RobotModel M>
@@ -194,8 +199,19 @@ class Plant {
   double kinetic_energy() const noexcept {
     return 0.5 * params_.mass_scale * state_.velocity.dot(mass_matrix(model_, state_.position) * state_.velocity);
   }
+  /// Gravity potential plus the energy in compressed end stops [J].
   double potential_energy() const noexcept {
-    return params_.mass_scale * params_.gravity_scale * detail::model_potential_energy(model_, state_.position);
+    return params_.mass_scale * params_.gravity_scale * detail::model_potential_energy(model_, state_.position) +
+           stop_energy(state_.position);
+  }
+  /// Energy stored in the end stops at q [J].
+  double stop_energy(const VecQ& q) const noexcept {
+    double e = 0.0;
+    for (int i = 0; i < kDof; ++i) {
+      const double d = stop_depth(q, i);
+      e += 0.5 * params_.joint_stop_stiffness(i) * d * d;
+    }
+    return e;
   }
   double total_energy() const noexcept { return kinetic_energy() + potential_energy(); }
   const PlantWork& work() const noexcept { return work_; }
@@ -237,6 +253,15 @@ class Plant {
       if (!std::isfinite(c)) c = 0.0;  // a non-finite command never reaches the motor
       tau_target_(i) = c > tau_max_(i) ? tau_max_(i) : (c < -tau_max_(i) ? -tau_max_(i) : c);
     }
+  }
+
+  // Signed end-stop penetration of joint i: q_min − q (> 0) below, q_max − q (< 0) above, else 0.
+  double stop_depth(const VecQ& q, int i) const noexcept {
+    if (!(params_.joint_stop_stiffness(i) > 0.0)) return 0.0;
+    const double lo = model_.limits.q_min(i), hi = model_.limits.q_max(i);
+    if (q(i) < lo) return lo - q(i);
+    if (q(i) > hi) return hi - q(i);
+    return 0.0;
   }
 
   // Current loop, exact: torque at time s into a substep that started at tau0.
@@ -309,13 +334,26 @@ class Plant {
     const VecX f_env = stage_force(force, t, tm, qd);
     const VecQ tau_env = kin ? VecQ(tm.jacobian.transpose() * f_env) : VecQ::Zero();
     const VecQ fric = plant_friction(q, qd);
-    const VecQ rhs = tau + tau_env - s * tm.coriolis - fric - s * params_.gravity_scale * tm.gravity;
+    VecQ stop = VecQ::Zero();
+    double p_stop_loss = 0.0;  // power the stops dissipate (their spring part is potential)
+    for (int i = 0; i < kDof; ++i) {
+      const double k = params_.joint_stop_stiffness(i);
+      if (!(k > 0.0)) continue;
+      const double depth = stop_depth(q, i);  // > 0 below q_min, < 0 above q_max
+      if (depth == 0.0) continue;
+      const double b = params_.joint_stop_damping(i);
+      const double spring = k * depth;       // the conservative part, signed
+      const double push = depth > 0.0 ? std::max(0.0, spring - b * qd(i)) : std::min(0.0, spring - b * qd(i));
+      stop(i) = push;
+      p_stop_loss -= (push - spring) * qd(i);
+    }
+    const VecQ rhs = tau + tau_env + stop - s * tm.coriolis - fric - s * params_.gravity_scale * tm.gravity;
     Deriv d;
     d.qd = qd;
     d.qdd = (s * tm.mass).ldlt().solve(rhs);
     d.p_motor = tau.dot(qd);
     d.p_env = tau_env.dot(qd);
-    d.p_fric = fric.dot(qd);
+    d.p_fric = fric.dot(qd) + p_stop_loss;
     return d;
   }
 

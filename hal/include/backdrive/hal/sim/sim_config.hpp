@@ -20,6 +20,8 @@
 //       extra_coulomb: [0, 0]           # N·m or N per joint
 //       coulomb_velocity_scale: 0.001
 //       tau_max: [10, 10]               # overrides the model's tau_peak
+//       joint_stop_stiffness: [500, 500] # end stops at the model's joint limits (0: none)
+//       joint_stop_damping: [5, 5]
 //     encoder:
 //       counts_per_rev: [65536, 65536]  # rotary joints (0: ideal)
 //       counts_per_metre: [0, 0]        # linear joints (used where counts_per_rev is 0)
@@ -69,6 +71,8 @@ struct SimPlantConfig {
   std::vector<double> extra_viscous;
   std::vector<double> extra_coulomb;
   std::vector<double> tau_max;
+  std::vector<double> joint_stop_stiffness;
+  std::vector<double> joint_stop_damping;
 };
 
 struct SimEncoderConfig {

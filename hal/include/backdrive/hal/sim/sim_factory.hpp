@@ -204,6 +204,10 @@ SimDeviceParams<M::kDof, M::kTaskDim> make_sim_device_params(const SimConfig& cf
   p.plant.extra_viscous = detail::config_vector<D>(file, "sim.plant.extra_viscous", cfg.plant.extra_viscous, VecQ::Zero());
   p.plant.extra_coulomb = detail::config_vector<D>(file, "sim.plant.extra_coulomb", cfg.plant.extra_coulomb, VecQ::Zero());
   p.plant.tau_max = detail::config_vector<D>(file, "sim.plant.tau_max", cfg.plant.tau_max, VecQ::Constant(-1.0));
+  p.plant.joint_stop_stiffness = detail::config_vector<D>(file, "sim.plant.joint_stop_stiffness",
+                                                          cfg.plant.joint_stop_stiffness, VecQ::Zero());
+  p.plant.joint_stop_damping = detail::config_vector<D>(file, "sim.plant.joint_stop_damping",
+                                                        cfg.plant.joint_stop_damping, VecQ::Zero());
 
   const VecQ cpr = detail::config_vector<D>(file, "sim.encoder.counts_per_rev", cfg.encoder.counts_per_rev, VecQ::Zero());
   const VecQ cpm = detail::config_vector<D>(file, "sim.encoder.counts_per_metre", cfg.encoder.counts_per_metre, VecQ::Zero());
