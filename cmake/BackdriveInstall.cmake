@@ -14,7 +14,8 @@ install(EXPORT backdriveTargets NAMESPACE backdrive::
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/backdrive)
 configure_package_config_file(cmake/backdriveConfig.cmake.in
   ${PROJECT_BINARY_DIR}/backdriveConfig.cmake
-  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/backdrive)
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/backdrive
+  PATH_VARS CMAKE_INSTALL_DATADIR)  # for backdrive_ROBOTS_DIR
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/backdriveConfigVersion.cmake
   COMPATIBILITY SameMajorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/backdriveConfig.cmake

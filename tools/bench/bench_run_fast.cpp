@@ -1,0 +1,140 @@
+// Speed of the --fast pipeline (issue 3: >= 100x real time including the log):
+// the MANUS demo of backdrive-run -- simulated plant, simple impedance, clock
+// task, telemetry ring, publisher thread and LCM event log -- in-process.
+// Counter `speedup` = simulated seconds / wall seconds. Also the loop's own
+// overhead per tick with a trivial device and law (no plant, no telemetry).
+#include <Eigen/Geometry>
+
+#include "backdrive/controllers/factory.hpp"
+#include "backdrive/hal/sim/sim_config.hpp"
+#include "backdrive/hal/sim/sim_factory.hpp"
+#include "backdrive/robots/load.hpp"
+#include "backdrive/runtime/clock_task.hpp"
+#include "backdrive/runtime/control_loop.hpp"
+#include "backdrive/telemetry/publisher.hpp"
+
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+
+namespace {
+
+using namespace backdrive;
+
+void BM_FastDemoWithLog(benchmark::State& state) {
+  const double duration_s = static_cast<double>(state.range(0));
+  const std::filesystem::path yaml = std::filesystem::path(BACKDRIVE_SOURCE_DIR) / "robots/manus.yaml";
+  const std::filesystem::path log = std::filesystem::temp_directory_path() / "bench_run_fast.lcmlog";
+  const auto model = robots::load_five_bar(yaml);
+  const auto sim_cfg = hal::sim::load_sim_config(yaml);
+  const auto ctrl_cfg = controllers::load_controller_config(yaml);
+  const auto task_cfg = runtime::load_task_config(yaml);
+  auto loop_opts = runtime::load_loop_options(yaml);
+  loop_opts.clock = runtime::ClockMode::kFast;
+  loop_opts.duration_s = duration_s;
+  loop_opts.handle_signals = false;
+  double total_wall = 0.0;
+  for (auto _ : state) {
+    const std::int64_t t0 = runtime::monotonic_ns();
+    auto device = hal::sim::make_sim_device(model, sim_cfg);
+    auto law = controllers::make_controller(ctrl_cfg.name, ctrl_cfg, model);
+    runtime::ClockTask<2> task(task_cfg);
+    telemetry::PublisherOptions po;
+    po.lcm_url = "memq://";
+    po.log_path = log.string();
+    telemetry::Publisher pub(po);
+    pub.start();
+    runtime::ControlLoop<robots::FiveBar> loop(model, loop_opts);
+    loop.set_telemetry(&pub.ring());
+    bool first = true;
+    loop.run(*device, [&](runtime::ControlLoop<robots::FiveBar>::State& s) {
+      if (first) {
+        task.start(s.task.position);
+        first = false;
+      }
+      const auto ref = task.update(s.time_s);
+      if (ref.target_changed) {
+        device->set_target(ref.target);
+        loop.emit_target(ref.target_index, ref.target);
+      }
+      s.x_ref = ref.x;
+      s.xd_ref = ref.xd;
+      return law->update(s, s.period);
+    });
+    pub.stop();
+    total_wall += static_cast<double>(runtime::monotonic_ns() - t0) * 1e-9;
+  }
+  state.counters["speedup"] = duration_s * static_cast<double>(state.iterations()) / total_wall;
+  state.counters["ticks_per_s"] =
+      benchmark::Counter(duration_s * 1000.0 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  std::filesystem::remove(log);
+}
+BENCHMARK(BM_FastDemoWithLog)->Arg(60)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+
+// The loop's own cost per tick: schedule bookkeeping, estimation, safety,
+// statistics, with a device and law that do (almost) nothing.
+struct Point {
+  static constexpr int kDof = 2;
+  static constexpr int kTaskDim = 2;
+  ActuatorLimits<2> limits = [] {
+    ActuatorLimits<2> l;
+    l.tau_peak = Vector2(10.0, 10.0);
+    return l;
+  }();
+};
+Vector2 forward_kinematics(const Point&, const Vector2& q) { return q; }
+IkResult<2> inverse_kinematics(const Point&, const Vector2& x) { return {x, true}; }
+Matrix2 jacobian(const Point&, const Vector2&) { return Matrix2::Identity(); }
+Matrix2 jacobian_dot(const Point&, const Vector2&, const Vector2&) { return Matrix2::Zero(); }
+Matrix2 mass_matrix(const Point&, const Vector2&) { return Matrix2::Identity(); }
+Matrix2 coriolis_matrix(const Point&, const Vector2&, const Vector2&) { return Matrix2::Zero(); }
+Vector2 coriolis(const Point&, const Vector2&, const Vector2&) { return Vector2::Zero(); }
+Vector2 gravity(const Point&, const Vector2&) { return Vector2::Zero(); }
+Vector2 friction(const Point&, const Vector2&, const Vector2&) { return Vector2::Zero(); }
+double potential_energy(const Point&, const Vector2&) { return 0.0; }
+SingularityInfo singularity(const Point&, const Vector2&) { return {}; }
+
+class NullDevice final : public hal::Device<2, 2> {
+ public:
+  hal::Status configure() override { return hal::Status::kOk; }
+  hal::Status activate() override {
+    active_ = true;
+    return hal::Status::kOk;
+  }
+  hal::Status deactivate() override {
+    active_ = false;
+    return hal::Status::kOk;
+  }
+  bool active() const noexcept override { return active_; }
+  hal::Status read(MeasurementT& m) noexcept override {
+    q_ += Vector2(1e-6, -1e-6);
+    m.joint_position = q_;
+    return hal::Status::kOk;
+  }
+  hal::Status write(const CommandT&) noexcept override { return hal::Status::kOk; }
+
+ private:
+  bool active_ = false;
+  Vector2 q_ = Vector2::Zero();
+};
+
+void BM_LoopOverheadPerTick(benchmark::State& state) {
+  runtime::LoopOptions o;
+  o.clock = runtime::ClockMode::kFast;
+  o.duration_s = 10.0;
+  o.handle_signals = false;
+  std::int64_t ticks = 0;
+  for (auto _ : state) {
+    runtime::ControlLoop<Point> loop(Point{}, o);
+    NullDevice dev;
+    loop.run(dev, [](const auto& s) { return Vector2(-s.task.velocity); });
+    ticks += loop.statistics().ticks;
+  }
+  state.counters["ns_per_tick"] =
+      benchmark::Counter(static_cast<double>(ticks), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_LoopOverheadPerTick)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();
