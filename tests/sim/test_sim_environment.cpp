@@ -313,3 +313,36 @@ TEST(SimEnvironment, RejectsBadParameters) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(SimPatient, ThreeAxisDriftIsHorizontalAndOneAxisHasNone) {
+  using backdrive::Vector3;
+  ActivePatient<3>::Params pp;
+  pp.onset_delay_s = 0.0;
+  pp.movement_duration_s = 1.0;
+  pp.drift_m = 0.02;
+  ActivePatient<3> p3(pp);
+  p3.reset(2);
+  TaskState<3> h;
+  p3.force_world(0.0, h);
+  p3.set_target(Vector3(0.1, 0.0, 0.1), 0.0);
+  p3.force_world(0.5, h);
+  const Vector3 off = p3.intent().position - Vector3(0.05, 0.0, 0.05);
+  EXPECT_NEAR(off.norm(), 0.02, 1e-12);
+  EXPECT_NEAR(off(2), 0.0, 1e-12);                               // horizontal
+  EXPECT_NEAR(off.dot(Vector3(0.1, 0.0, 0.1)), 0.0, 1e-12);      // perpendicular to the movement
+
+  ActivePatient<1>::Params p1p = {};
+  p1p.onset_delay_s = 0.0;
+  p1p.drift_m = 0.02;
+  ActivePatient<1> p1(p1p);
+  p1.reset(2);
+  TaskState<1> h1;
+  p1.force_world(0.0, h1);
+  p1.set_target(Vector1::Constant(0.1), 0.0);
+  p1.force_world(0.75, h1);
+  EXPECT_NEAR(p1.intent().position(0), 0.05, 1e-12);  // τ = 0.5: exactly halfway, no drift in 1-D
+}
+
+}  // namespace
