@@ -96,7 +96,7 @@ void write_svg(const std::string& file, const M& model, const std::string& robot
   // Grid of ellipses over the workspace (where the model reaches).
   std::vector<PointResult> grid;
   if constexpr (requires { model.workspace_min; }) {
-    constexpr int kGrid = 6;
+    constexpr int kGrid = 5;
     for (int i = 0; i < kGrid; ++i) {
       for (int j = 0; j < kGrid; ++j) {
         const Vector2 x(model.workspace_min.x() + (model.workspace_max.x() - model.workspace_min.x()) * i / (kGrid - 1),
@@ -110,12 +110,12 @@ void write_svg(const std::string& file, const M& model, const std::string& robot
       }
     }
   }
-  // Scale: the largest half-axis 1/√λ_min at the clock points is drawn at a third of the radius.
+  // Scale: the largest half-axis 1/√λ_min at the clock points is drawn at a quarter of the radius.
   double largest = 0.0;
   for (const auto& p : pts) {
     if (!p.m.singular) largest = std::max(largest, 1.0 / std::sqrt(p.m.lambda_eigenvalues(0)));
   }
-  const double scale = largest > 0.0 ? clock.radius / 3.0 / largest : 0.0;  // m per (1/√kg)
+  const double scale = largest > 0.0 ? clock.radius / 4.0 / largest : 0.0;  // m per (1/√kg)
 
   std::ofstream out(file);
   if (!out) throw backdrive::ConfigError(file, "--svg", "cannot open the file for writing");
