@@ -15,7 +15,7 @@ namespace backdrive::experiments {
 
 namespace {
 double nice_step(double span) {
-  const double raw = span / 6.0;
+  const double raw = span / 8.0;
   const double p = std::pow(10.0, std::floor(std::log10(raw)));
   for (double m : {1.0, 2.0, 5.0, 10.0}) {
     if (m * p >= raw) return m * p;
