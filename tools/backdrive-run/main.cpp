@@ -7,7 +7,7 @@
 // Without options: the demo. The simulated MIT-MANUS under Cartesian simple
 // impedance control (000 eq. 3) follows the clock task's minimum-jerk reference
 // while the simulated patient of the yaml's sim: section reaches for the same
-// targets. Everything is loaded and checked before the loop starts: a bad
+// targets; the safety supervisor (controller.safety) is the loop's safety stage. Everything is loaded and checked before the loop starts: a bad
 // config is refused with exit status 2 and a message naming file and element,
 // before any torque is written. Exit status otherwise says how the run ended
 // (docs/runtime.md): 0 completed, 3 overruns, 4 device error, 5 device
@@ -17,6 +17,7 @@
 
 #include "backdrive/config/error.hpp"
 #include "backdrive/controllers/factory.hpp"
+#include "backdrive/controllers/supervisor_stage.hpp"
 #include "backdrive/hal/sim/sim_config.hpp"
 #include "backdrive/hal/sim/sim_factory.hpp"
 #include "backdrive/robots/load.hpp"
@@ -131,6 +132,10 @@ int run_robot(const M& model, Setup& s, const CliOptions& cli) {
   auto device = hal::sim::make_sim_device(model, s.sim);
   runtime::ControlLoop<M> loop(model, s.loop);
   runtime::ClockTask<T> task(s.task);
+  // The safety supervisor (controller.safety section) as the loop's safety stage.
+  controllers::SupervisorStage<M> safety(
+      model, controllers::SafetyParams<M::kDof, M::kTaskDim>::from_config(s.controller_cfg, model));
+  loop.set_safety(&safety);
 
   json options = {
       {"robot", s.info.name},
@@ -194,6 +199,7 @@ int run_robot(const M& model, Setup& s, const CliOptions& cli) {
   json out = {
       {"ticks", st.ticks},
       {"missed_ticks", st.missed_ticks},
+      {"scheduled_slots", st.ticks + st.missed_ticks},
       {"overruns", st.overruns},
       {"max_consecutive_overruns", st.max_consecutive_overruns},
       {"wakeup_latency_us", histogram_json(st.wakeup_latency)},
