@@ -14,6 +14,13 @@ target_compile_definitions(backdrive_test_common PUBLIC
   BACKDRIVE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
   BACKDRIVE_LCM_JAR="${LCM_JAR}")
 
+# backdrive_unit_tests builds just the unit-labelled suites and the tools some
+# of them run (the sanitizer job builds only this).
+add_custom_target(backdrive_unit_tests)
+get_property(_tools GLOBAL PROPERTY BACKDRIVE_TOOL_TARGETS)
+if(_tools)
+  add_dependencies(backdrive_unit_tests ${_tools})
+endif()
 foreach(label unit sim vm perf)
   file(GLOB _suites CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${label}/test_*.cpp)
   foreach(src ${_suites})
@@ -24,6 +31,9 @@ foreach(label unit sim vm perf)
       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
       PROPERTIES LABELS ${label}
       DISCOVERY_TIMEOUT 60)
+    if(label STREQUAL "unit")
+      add_dependencies(backdrive_unit_tests ${name})
+    endif()
   endforeach()
 endforeach()
 

@@ -10,5 +10,5 @@ add_test(NAME example.my_lab_loop
     "-DARGS=0.5 memq://"
     -P ${CMAKE_CURRENT_SOURCE_DIR}/scripts/build_against_install.cmake)
 set_tests_properties(example.my_lab_loop PROPERTIES
-  FIXTURES_REQUIRED installed_package LABELS unit
+  FIXTURES_REQUIRED installed_package LABELS "unit;install"
   PASS_REGULAR_EXPRESSION "my_lab_loop: completed, [0-9]+ ticks")

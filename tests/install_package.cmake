@@ -5,7 +5,7 @@ set(BACKDRIVE_TEST_PREFIX ${PROJECT_BINARY_DIR}/test-install)
 add_test(NAME install.package
   COMMAND ${CMAKE_COMMAND} --install ${PROJECT_BINARY_DIR} --prefix ${BACKDRIVE_TEST_PREFIX})
 set_tests_properties(install.package PROPERTIES
-  FIXTURES_SETUP installed_package LABELS unit)
+  FIXTURES_SETUP installed_package LABELS "unit;install")
 
 add_test(NAME install.consumer_builds
   COMMAND ${CMAKE_COMMAND}
@@ -15,5 +15,5 @@ add_test(NAME install.consumer_builds
     -DEXE=consumer
     -P ${CMAKE_CURRENT_SOURCE_DIR}/scripts/build_against_install.cmake)
 set_tests_properties(install.consumer_builds PROPERTIES
-  FIXTURES_REQUIRED installed_package LABELS unit
+  FIXTURES_REQUIRED installed_package LABELS "unit;install"
   PASS_REGULAR_EXPRESSION "consumer ok")

@@ -8,6 +8,8 @@
 #include "backdrive/config/error.hpp"
 #include "backdrive/controller.hpp"
 #include "backdrive/robots/model.hpp"
+#include "backdrive/robots/robots.hpp"
+#include "backdrive/robots/load.hpp"
 #include "backdrive/trajectory/min_jerk.hpp"
 #include "backdrive/hal/device.hpp"
 #include "backdrive/controllers/controller_config.hpp"
