@@ -187,3 +187,63 @@ TEST(SimRobots, ScriptedHandDrivesMotusAlongAPath) {
 }
 
 }  // namespace
+
+namespace {
+
+// The plant's combined terms equal the concept's functions (so the fast path
+// changes speed, not physics).
+template <RobotModel M>
+void expect_terms_match(const M& m, const Vector<M::kTaskDim>& x, std::uint64_t seed) {
+  static_assert(HasModelTerms<M>);
+  SimRng rng(seed);
+  const auto ik = inverse_kinematics(m, x);
+  ASSERT_TRUE(ik.ok);
+  const Vector<M::kDof> q0 = ik.q;
+  for (int k = 0; k < 200; ++k) {
+    Vector<M::kDof> q = q0, qd;
+    for (int i = 0; i < M::kDof; ++i) {
+      q(i) += 0.05 * rng.gaussian();
+      qd(i) = 2.0 * rng.gaussian();
+    }
+    const auto t = ModelTerms<M>::compute(m, q, qd);
+    const double s = 1.0 + mass_matrix(m, q).norm();
+    EXPECT_LT((t.mass_matrix - mass_matrix(m, q)).norm(), 1e-12 * s);
+    EXPECT_LT((t.coriolis - coriolis(m, q, qd)).norm(), 1e-12 * s * (1.0 + qd.squaredNorm()));
+    EXPECT_LT((t.gravity - gravity(m, q)).norm(), 1e-12 * (1.0 + gravity(m, q).norm()));
+    EXPECT_LT((t.jacobian - jacobian(m, q)).norm(), 1e-12);
+    EXPECT_LT((t.position - forward_kinematics(m, q)).norm(), 1e-12);
+  }
+}
+
+TEST(SimRobots, FiveBarCombinedTermsMatchTheModel) {
+  expect_terms_match(robots::load_five_bar(robot_file("manus.yaml")), Vector2(0.05, 0.55), 3);
+  // also with gravity in the plane (a tilted table)
+  auto m = robots::load_five_bar(robot_file("manus.yaml"));
+  m.gravity_world << 0.0, -2.0;
+  expect_terms_match(m, Vector2(-0.05, 0.6), 4);
+}
+
+TEST(SimRobots, GeneralFiveBarCombinedTermsMatchTheModel) {
+  robots::FiveBar m;  // a non-parallelogram five-bar: circle-intersection closure
+  m.base = {Vector2(0.0, 0.0), Vector2(0.12, 0.0)};
+  m.proximal_length << 0.25, 0.25;
+  m.distal_length << 0.35, 0.35;
+  m.handle << 0.35, 0.0;  // at the closure point C
+  m.loop = robots::FiveBarLoop::kGeneral;
+  for (std::size_t i = 0; i < 2; ++i) {
+    m.proximal[i].mass = 1.0 + 0.2 * static_cast<double>(i);
+    m.proximal[i].com << 0.12, 0.01;
+    m.proximal[i].inertia_com = 0.01;
+    m.distal[i].mass = 0.6;
+    m.distal[i].com << 0.15, -0.01;
+    m.distal[i].inertia_com = 0.006;
+  }
+  m.gravity_world << 0.0, -9.81;
+  expect_terms_match(m, Vector2(0.06, 0.45), 6);
+}
+
+TEST(SimRobots, ManusVerticalCombinedTermsMatchTheModel) {
+  expect_terms_match(robots::load_manus_vertical(robot_file("manus_vertical.yaml")), Vector3(0.0, 0.58, 0.2), 5);
+}
+
+}  // namespace

@@ -26,6 +26,7 @@
 // nothing (fixed-size Eigen only).
 
 #include "backdrive/hal/sim/environment.hpp"
+#include "backdrive/hal/sim/model_terms.hpp"
 #include "backdrive/robots/model.hpp"
 #include "backdrive/types.hpp"
 
@@ -296,6 +297,14 @@ class Plant {
     Terms t;
     if constexpr (ProvidesDynamicsTerms<M>) {
       const auto d = dynamics_terms(model_, q, qd);
+      t.mass = d.mass_matrix;
+      t.coriolis = d.coriolis;
+      t.gravity = d.gravity;
+      t.jacobian = d.jacobian;
+      t.position = d.position;
+      (void)kinematics;
+    } else if constexpr (HasModelTerms<M>) {
+      const auto d = ModelTerms<M>::compute(model_, q, qd);
       t.mass = d.mass_matrix;
       t.coriolis = d.coriolis;
       t.gravity = d.gravity;
