@@ -313,3 +313,37 @@ TEST(Safety, FromConfigReadsOverridesAndValidates) {
   auto sup = make_supervised("simple", ControllerConfig{}, m);
   EXPECT_EQ(sup->params().tau_limit[0], 30.0);
 }
+
+// The whole chain backdrive-run's loop would use: supervisor → passivity layer → law.
+TEST(Safety, SupervisedFactoryLawsAllocateNothing) {
+  Slider m;
+  m.limits.tau_peak << 100.0;
+  ControllerConfig cfg;
+  cfg.laws["passivity"].values["controller"] = {1.0};
+  for (const auto& name : controller_names()) {
+    auto sup = make_supervised(name, cfg, m);
+    SupervisorInput<1, 1> s;
+    sup->reset(s.control);
+    const long before = ctl_test::g_allocations;
+    for (int i = 0; i < 10000; ++i) {
+      const double x = 0.01 * std::sin(0.01 * i);
+      s.control.time_s = 0.001 * i;
+      s.control.joint.position << x;
+      s.control.task.position << x;
+      s.control.joint.velocity << 0.1 * std::cos(0.01 * i);
+      s.control.task.velocity = s.control.joint.velocity;
+      s.control.force_world = 50.0 * s.control.task.velocity;  // a hand driving the motion: power in
+      s.raw_joint_position << x;
+      s.raw_force_sensor = s.control.force_world;
+      s.tick = static_cast<std::uint64_t>(i);
+      s.device_time_ns = 1000000LL * i;
+      const auto out = sup->supervise(s, Seconds(0.001));
+      ASSERT_TRUE(out.tau_joint.allFinite());
+      SafetyEvent e;
+      while (sup->pop_event(e)) {
+      }
+    }
+    EXPECT_EQ(ctl_test::g_allocations - before, 0) << name;
+    EXPECT_FALSE(sup->safe_mode()) << name << " " << std::hex << sup->fault_bits();
+  }
+}
