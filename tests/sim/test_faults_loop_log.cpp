@@ -1,6 +1,7 @@
 // The safety supervisor inside the real-time loop (runtime::ControlLoop with
-// controllers::SupervisorStage), on the simulated vertical module: a NaN force
-// and a handle pushed through the workspace boundary each end in safe mode, the
+// controllers::SupervisorStage), on the simulated vertical module: a NaN force,
+// a frozen encoder, a torque request beyond the limit, three missed ticks and a
+// handle pushed through the workspace boundary each end in safe mode, the
 // torque written to the device stays within the limits on every tick, and the
 // supervisor's transition is in the LCM log as a BD_EVENT (type 6, safe_mode)
 // whose code carries the fault bit.
@@ -62,13 +63,15 @@ struct LoggedRun {
 };
 
 LoggedRun run_logged(std::vector<hal::sim::FaultEvent> faults, std::unique_ptr<hal::sim::Environment<1>> env,
-                     const std::string& tag) {
+                     const std::string& tag, double simple_stiffness = -1.0, double step_at_s = -1.0) {
   const auto yaml = std::filesystem::path(BACKDRIVE_SOURCE_DIR) / "robots" / "vertical.yaml";
   const ScrewModule model = robots::load_model<ScrewModule>(yaml);
-  const ControllerConfig cfg = load_controller_config(yaml);
+  ControllerConfig cfg = load_controller_config(yaml);
+  if (simple_stiffness > 0.0) cfg.laws["simple"].values["stiffness"] = {simple_stiffness};
   const double zc = 0.5 * (model.workspace_min[0] + model.workspace_max[0]);
   hal::sim::SimDeviceParams<1, 1> p;
   p.encoder.measure_velocity = true;
+  p.encoder.quantum << 2.0 * 3.141592653589793 / 65536.0;
   p.faults = std::move(faults);
   p.initial_state.position = inverse_kinematics(model, Vector1(zc)).q;
   hal::sim::SimDevice<ScrewModule> sim(model, p, std::move(env));
@@ -95,7 +98,7 @@ LoggedRun run_logged(std::vector<hal::sim::FaultEvent> faults, std::unique_ptr<h
     auto law = make_controller("simple", cfg, model);
     bool first = true;
     loop.run(dev, [&](runtime::ControlLoop<ScrewModule>::State& s) {
-      s.x_ref << zc;
+      s.x_ref << ((step_at_s >= 0.0 && s.time_s >= step_at_s - 1e-9) ? zc + 0.05 : zc);
       s.xd_ref << 0.0;
       if (first) law->reset(s), first = false;
       return law->update(s, s.period);
@@ -147,5 +150,42 @@ TEST(FaultsLoopLog, WorkspaceBreachIsASafeModeEventInTheLcmLog) {
   const auto r = run_logged({}, std::make_unique<hal::sim::ScriptedHand<1>>(hp), "ws");
   EXPECT_NE(r.fault_bits & kFaultWorkspace, 0u);
   EXPECT_TRUE(has_safe_mode_event(r, kFaultWorkspace)) << r.events.size() << " events";
+  EXPECT_LE(r.max_ratio, 1.0 + 1e-12);
+}
+
+namespace {
+std::unique_ptr<hal::sim::Environment<1>> moving_hand() {
+  hal::sim::ScriptedHand<1>::Params p;
+  p.use_sine = true;
+  p.sine.center << 0.18;
+  p.sine.amplitude << 0.02;
+  p.sine.frequency_hz = 1.0;
+  return std::make_unique<hal::sim::ScriptedHand<1>>(p);
+}
+}  // namespace
+
+TEST(FaultsLoopLog, FrozenEncoderIsASafeModeEventInTheLcmLog) {
+  hal::sim::FaultEvent f;
+  f.kind = hal::sim::FaultKind::kEncoderDropout;
+  f.t_start = 1.0;
+  f.t_end = 1.5;
+  const auto r = run_logged({f}, moving_hand(), "frozen");
+  EXPECT_TRUE(has_safe_mode_event(r, kFaultEncoderFrozen)) << r.events.size() << " events";
+  EXPECT_LE(r.max_ratio, 1.0 + 1e-12);
+}
+
+TEST(FaultsLoopLog, ThreeMissedTicksAreASafeModeEventInTheLcmLog) {
+  hal::sim::FaultEvent f;
+  f.kind = hal::sim::FaultKind::kMissedTick;
+  f.t_start = 1.0;
+  f.t_end = 1.003 - 1e-6;
+  const auto r = run_logged({f}, moving_hand(), "missed");
+  EXPECT_TRUE(has_safe_mode_event(r, kFaultMissedTicks)) << r.events.size() << " events";
+  EXPECT_LE(r.max_ratio, 1.0 + 1e-12);
+}
+
+TEST(FaultsLoopLog, TorqueRequestBeyondTheLimitIsASafeModeEventInTheLcmLog) {
+  const auto r = run_logged({}, nullptr, "torque", 20000.0, 1.0);
+  EXPECT_TRUE(has_safe_mode_event(r, kFaultTorqueLimit)) << r.events.size() << " events";
   EXPECT_LE(r.max_ratio, 1.0 + 1e-12);
 }
