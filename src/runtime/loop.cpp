@@ -62,8 +62,9 @@ void LoopOptions::validate(const std::string& file) const {
     bad("stats_period_s", "must be > 0 s, got " + std::to_string(stats_period_s));
   if (realtime.priority < 1 || realtime.priority > 99)
     bad("realtime.priority", "SCHED_FIFO priority must be in [1, 99], got " + std::to_string(realtime.priority));
-  if (realtime.cpu < -1 || realtime.cpu >= 1024)
-    bad("realtime.cpu", "must be -1 (last CPU) or a CPU number, got " + std::to_string(realtime.cpu));
+  if (realtime.cpu < kNoAffinity || realtime.cpu >= 1024)
+    bad("realtime.cpu", "must be a CPU number, -1 (the last CPU) or -2 (no pinning), got " +
+                            std::to_string(realtime.cpu));
 }
 
 namespace {

@@ -85,29 +85,32 @@ std::uint64_t start_thread(const char* name, void* (*fn)(void*), void* arg,
     sched_param sp{};
     sp.sched_priority = request.priority;
     pthread_attr_setschedparam(&attr, &sp);
-    const int cpu = pick_cpu(request.cpu);
+    const bool pin = request.cpu != kNoAffinity;
+    const int cpu = pin ? pick_cpu(request.cpu) : -1;
     cpu_set_t set;
     CPU_ZERO(&set);
-    CPU_SET(cpu, &set);
-    pthread_attr_setaffinity_np(&attr, sizeof(set), &set);
+    if (pin) {
+      CPU_SET(cpu, &set);
+      pthread_attr_setaffinity_np(&attr, sizeof(set), &set);
+    }
     rc = pthread_create(&thread, &attr, fn, arg);
     pthread_attr_destroy(&attr);
     if (rc == 0) {
       rep.fifo = true;
       rep.priority = request.priority;
-      rep.affinity = true;
+      rep.affinity = pin;
       rep.cpu = cpu;
     } else {
-      append(rep.problems, "SCHED_FIFO priority " + std::to_string(request.priority) + " on CPU " +
-                               std::to_string(cpu) + ": " + std::strerror(rc));
+      append(rep.problems, "SCHED_FIFO priority " + std::to_string(request.priority) +
+                               (pin ? " on CPU " + std::to_string(cpu) : std::string()) + ": " + std::strerror(rc));
       // Best effort: default scheduling, but still try the affinity alone.
       pthread_attr_t attr2;
       pthread_attr_init(&attr2);
-      pthread_attr_setaffinity_np(&attr2, sizeof(set), &set);
+      if (pin) pthread_attr_setaffinity_np(&attr2, sizeof(set), &set);
       rc = pthread_create(&thread, &attr2, fn, arg);
       pthread_attr_destroy(&attr2);
       if (rc == 0) {
-        rep.affinity = true;
+        rep.affinity = pin;
         rep.cpu = cpu;
       }
     }

@@ -1,11 +1,13 @@
 // Speed of the --fast pipeline (issue 3: >= 100x real time including the log):
-// the MANUS demo of backdrive-run -- simulated plant, simple impedance, clock
-// task, telemetry ring, publisher thread and LCM event log -- in-process.
+// the MANUS demo of backdrive-run -- simulated plant, simple impedance, safety
+// supervisor, clock task, telemetry ring, publisher thread and LCM event log --
+// in-process.
 // Counter `speedup` = simulated seconds / wall seconds. Also the loop's own
 // overhead per tick with a trivial device and law (no plant, no telemetry).
 #include <Eigen/Geometry>
 
 #include "backdrive/controllers/factory.hpp"
+#include "backdrive/controllers/supervisor_stage.hpp"
 #include "backdrive/hal/sim/sim_config.hpp"
 #include "backdrive/hal/sim/sim_factory.hpp"
 #include "backdrive/robots/load.hpp"
@@ -46,6 +48,9 @@ void BM_FastDemoWithLog(benchmark::State& state) {
     pub.start();
     runtime::ControlLoop<robots::FiveBar> loop(model, loop_opts);
     loop.set_telemetry(&pub.ring());
+    controllers::SupervisorStage<robots::FiveBar> safety(
+        model, controllers::SafetyParams<2, 2>::from_config(ctrl_cfg, model));
+    loop.set_safety(&safety);
     bool first = true;
     loop.run(*device, [&](runtime::ControlLoop<robots::FiveBar>::State& s) {
       if (first) {

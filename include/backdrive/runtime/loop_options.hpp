@@ -10,7 +10,7 @@
 //     realtime:
 //       enable: true                # SCHED_FIFO, mlockall, CPU affinity (when permitted)
 //       priority: 80
-//       cpu: -1                     # -1: the last CPU of the process's set
+//       cpu: -1                     # -1: the last CPU of the process's set; -2: no pinning
 //       lock_memory: true
 
 #include "backdrive/runtime/realtime.hpp"

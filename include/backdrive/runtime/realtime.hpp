@@ -15,10 +15,13 @@ std::int64_t realtime_offset_ns() noexcept;
 /// clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME) until `deadline_ns`, resumed on EINTR.
 void sleep_until_ns(std::int64_t deadline_ns) noexcept;
 
+/// RealtimeRequest::cpu value: do not pin the thread (the scheduler picks the CPU).
+inline constexpr int kNoAffinity = -2;
+
 struct RealtimeRequest {
   bool enable = true;        // ask for SCHED_FIFO / mlockall / affinity at all
   int priority = 80;         // SCHED_FIFO priority 1..99
-  int cpu = -1;              // CPU to pin to; -1: the last CPU the process may use
+  int cpu = -1;              // CPU to pin to; -1: the last CPU the process may use; -2: no pinning
   bool lock_memory = true;   // mlockall(MCL_CURRENT | MCL_FUTURE)
 };
 
