@@ -212,6 +212,9 @@ void expect_terms_match(const M& m, const Vector<M::kTaskDim>& x, std::uint64_t 
     EXPECT_LT((t.gravity - gravity(m, q)).norm(), 1e-12 * (1.0 + gravity(m, q).norm()));
     EXPECT_LT((t.jacobian - jacobian(m, q)).norm(), 1e-12);
     EXPECT_LT((t.position - forward_kinematics(m, q)).norm(), 1e-12);
+    const auto hk = ModelTerms<M>::kinematics(m, q);
+    EXPECT_LT((hk.jacobian - jacobian(m, q)).norm(), 1e-12);
+    EXPECT_LT((hk.position - forward_kinematics(m, q)).norm(), 1e-12);
   }
 }
 

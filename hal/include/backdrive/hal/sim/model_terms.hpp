@@ -19,6 +19,8 @@
 #include "backdrive/robots/screw_module.hpp"
 #include "backdrive/types.hpp"
 
+#include <cmath>
+
 namespace backdrive::hal::sim {
 
 template <int Dof, int TaskDim>
@@ -39,11 +41,24 @@ concept HasModelTerms = requires(const M& m, const Vector<M::kDof>& q) {
   { ModelTerms<M>::compute(m, q, q) } -> std::convertible_to<DynamicsTerms<M::kDof, M::kTaskDim>>;
 };
 
+/// Handle position and Jacobian together.
+template <int Dof, int TaskDim>
+struct HandleKinematics {
+  Vector<TaskDim> position = Vector<TaskDim>::Zero();
+  Matrix<TaskDim, Dof> jacobian = Matrix<TaskDim, Dof>::Zero();
+};
+
+template <class M>
+concept HasModelKinematics = requires(const M& m, const Vector<M::kDof>& q) {
+  { ModelTerms<M>::kinematics(m, q) } -> std::convertible_to<HandleKinematics<M::kDof, M::kTaskDim>>;
+};
+
 template <>
 struct ModelTerms<robots::FiveBar> {
   /// The sums of robots::mass_matrix, coriolis_matrix·q̇ and gravity over the
   /// four links (000 eq. 2), from one pose and one point-kinematics pass per link.
   static DynamicsTerms<2, 2> compute(const robots::FiveBar& m, const Vector2& q, const Vector2& qd) noexcept {
+    if (m.loop == robots::FiveBarLoop::kParallelogram) return parallelogram(m, q, qd);
     namespace fb = robots::five_bar_detail;
     const fb::Pose p = fb::pose(m, q);
     const Matrix2 a_dot = fb::dphi_dq_dot(m, p, qd);
@@ -55,20 +70,92 @@ struct ModelTerms<robots::FiveBar> {
       const robots::PlanarBody& bd = fb::body(m, link);
       // jp and jpsi do not depend on q̇: the same as mass_matrix's (q̇ = 0) pass
       const fb::PointKinematics k = fb::point_kinematics(m, p, link, bd.com, qd, a_dot);
-      b.noalias() += bd.mass * k.jp.transpose() * k.jp;
-      b.noalias() += bd.inertia_com * k.jpsi.transpose() * k.jpsi;
-      c.noalias() += bd.mass * k.jp.transpose() * k.jp_dot;
-      c.noalias() += bd.inertia_com * k.jpsi.transpose() * k.jpsi_dot;
-      if (has_gravity) g.noalias() -= bd.mass * k.jp.transpose() * m.gravity_world;
+      accumulate(bd, k.jp, k.jpsi, k.jp_dot, k.jpsi_dot, m.gravity_world, has_gravity, b, c, g);
     }
     const fb::PointKinematics h = fb::point_kinematics(m, p, 2, m.handle, Vector2::Zero(), Matrix2::Zero());
+    return finish(b, c, g, qd, h.jp, h.position);
+  }
+
+  /// forward_kinematics and jacobian from one pose.
+  static HandleKinematics<2, 2> kinematics(const robots::FiveBar& m, const Vector2& q) noexcept {
+    namespace fb = robots::five_bar_detail;
+    const fb::Pose p = fb::pose(m, q);
+    const fb::PointKinematics h = fb::point_kinematics(m, p, 2, m.handle, Vector2::Zero(), Matrix2::Zero());
+    return {h.position, h.jp};
+  }
+
+ private:
+  using RowVector2 = Eigen::Matrix<double, 1, 2>;
+
+  static void accumulate(const robots::PlanarBody& bd, const Matrix2& jp, const RowVector2& jpsi,
+                         const Matrix2& jp_dot, const RowVector2& jpsi_dot, const Vector2& gravity_world,
+                         bool has_gravity, Matrix2& b, Matrix2& c, Vector2& g) noexcept {
+    b.noalias() += bd.mass * jp.transpose() * jp;
+    b.noalias() += bd.inertia_com * jpsi.transpose() * jpsi;
+    c.noalias() += bd.mass * jp.transpose() * jp_dot;
+    c.noalias() += bd.inertia_com * jpsi.transpose() * jpsi_dot;
+    if (has_gravity) g.noalias() -= bd.mass * jp.transpose() * gravity_world;
+  }
+
+  static DynamicsTerms<2, 2> finish(const Matrix2& b, const Matrix2& c, const Vector2& g, const Vector2& qd,
+                                    const Matrix2& jacobian, const Vector2& position) noexcept {
     DynamicsTerms<2, 2> t;
     t.mass_matrix = b;
     t.coriolis = c * qd;
     t.gravity = g;
-    t.jacobian = h.jp;
-    t.position = h.position;
+    t.jacobian = jacobian;
+    t.position = position;
     return t;
+  }
+
+  /// The parallelogram (MIT-MANUS): every link turns with θ₀ or θ₁ (φ = (θ₁, θ₀),
+  /// ∂φ/∂q constant, so its time derivative is zero), so one sin/cos pair per
+  /// actuated joint serves all the point kinematics of five_bar_detail.
+  static DynamicsTerms<2, 2> parallelogram(const robots::FiveBar& m, const Vector2& q, const Vector2& qd) noexcept {
+    const Vector2 theta = q + m.proximal_offset;
+    const double cs[2] = {std::cos(theta[0]), std::cos(theta[1])};
+    const double sn[2] = {std::sin(theta[0]), std::sin(theta[1])};
+    const Vector2 u[2] = {Vector2(cs[0], sn[0]), Vector2(cs[1], sn[1])};
+    const Vector2 elbow[2] = {m.base[0] + m.proximal_length[0] * u[0], m.base[1] + m.proximal_length[1] * u[1]};
+    auto rot = [&](int k, const Vector2& v) { return Vector2(cs[k] * v.x() - sn[k] * v.y(), sn[k] * v.x() + cs[k] * v.y()); };
+    auto perp = [](const Vector2& v) { return Vector2(-v.y(), v.x()); };
+    const bool has_gravity = !m.gravity_world.isZero(0.0);
+    Matrix2 b = m.rotor_inertia.asDiagonal();
+    Matrix2 c = Matrix2::Zero();
+    Vector2 g = Vector2::Zero();
+    const RowVector2 zero_row = RowVector2::Zero();
+    Matrix2 jp_h = Matrix2::Zero();
+    Vector2 pos_h = Vector2::Zero();
+    // link 0, 1: proximal i about B_i with angle θ_i; link 2, 3: distal i about P_i
+    // with angle φ_i = θ_(1−i), ∂φ_i/∂q = e_(1−i)ᵀ.
+    for (int link = 0; link < 5; ++link) {  // link 4: the handle point on distal 0
+      const bool distal = link >= 2;
+      const int i = link < 2 ? link : (link == 4 ? 0 : link - 2);
+      const int angle = distal ? 1 - i : i;  // which θ the link turns with
+      const Vector2& local = link == 4 ? m.handle : robots::five_bar_detail::body(m, link).com;
+      RowVector2 jpsi = RowVector2::Zero();
+      jpsi[angle] = 1.0;
+      Matrix2 jo = Matrix2::Zero();
+      Matrix2 jo_dot = Matrix2::Zero();
+      Vector2 origin = m.base[static_cast<std::size_t>(i)];
+      if (distal) {
+        origin = elbow[i];
+        jo.col(i) = m.proximal_length[i] * perp(u[i]);
+        jo_dot.col(i) = -m.proximal_length[i] * qd[i] * u[i];
+      }
+      const Vector2 r = rot(angle, local);
+      const Matrix2 jp = jo + perp(r) * jpsi;
+      if (link == 4) {
+        jp_h = jp;
+        pos_h = origin + r;
+        break;
+      }
+      const double psid = qd[angle];
+      const Matrix2 jp_dot = jo_dot - r * (psid * jpsi);
+      accumulate(robots::five_bar_detail::body(m, link), jp, jpsi, jp_dot, zero_row, m.gravity_world, has_gravity, b,
+                 c, g);
+    }
+    return finish(b, c, g, qd, jp_h, pos_h);
   }
 };
 
@@ -89,6 +176,15 @@ struct ModelTerms<robots::ManusVertical> {
     t.jacobian(2, 2) = jacobian(m.vertical, qz)(0, 0);
     t.position << p.position, forward_kinematics(m.vertical, qz)(0);
     return t;
+  }
+  static HandleKinematics<3, 3> kinematics(const robots::ManusVertical& m, const Vector3& q) noexcept {
+    const Vector1 qz = q.tail<1>();
+    const HandleKinematics<2, 2> p = ModelTerms<robots::FiveBar>::kinematics(m.planar, q.head<2>());
+    HandleKinematics<3, 3> k;
+    k.position << p.position, forward_kinematics(m.vertical, qz)(0);
+    k.jacobian.topLeftCorner<2, 2>() = p.jacobian;
+    k.jacobian(2, 2) = jacobian(m.vertical, qz)(0, 0);
+    return k;
   }
 };
 

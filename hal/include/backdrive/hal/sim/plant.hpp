@@ -187,8 +187,14 @@ class Plant {
   /// Handle position (forward kinematics) and velocity J(q)·q̇, world frame.
   TaskState<kTaskDim> handle() const noexcept {
     TaskState<kTaskDim> x;
-    x.position = forward_kinematics(model_, state_.position);
-    x.velocity = jacobian(model_, state_.position) * state_.velocity;
+    if constexpr (HasModelKinematics<M>) {
+      const auto k = ModelTerms<M>::kinematics(model_, state_.position);
+      x.position = k.position;
+      x.velocity = k.jacobian * state_.velocity;
+    } else {
+      x.position = forward_kinematics(model_, state_.position);
+      x.velocity = jacobian(model_, state_.position) * state_.velocity;
+    }
     return x;
   }
   /// The environment force applied during the last substep [N, world].
@@ -266,11 +272,18 @@ class Plant {
   }
 
   // Current loop, exact: torque at time s into a substep that started at tau0.
-  VecQ motor_torque_at(const VecQ& tau0, double s) const noexcept {
+  // `decay` = e^(−s/T) for the time s into the substep.
+  VecQ motor_torque_at(const VecQ& tau0, double decay) const noexcept {
+    if (!(params_.current_loop_time_constant_s > 0.0)) return tau_target_;
+    return tau_target_ + (tau0 - tau_target_) * decay;
+  }
+  // e^(−h/2T) and e^(−h/T), recomputed only when the substep length changes.
+  void update_decay(double h) noexcept {
+    if (h == decay_h_) return;
     const double T = params_.current_loop_time_constant_s;
-    if (!(T > 0.0)) return tau_target_;
-    const double a = std::exp(-s / T);
-    return tau_target_ + (tau0 - tau_target_) * a;
+    decay_h_ = h;
+    decay_mid_ = T > 0.0 ? std::exp(-0.5 * h / T) : 0.0;
+    decay_end_ = T > 0.0 ? std::exp(-h / T) : 0.0;
   }
 
   // The force on the handle during a substep: held constant (ConstantForce) or
@@ -371,9 +384,10 @@ class Plant {
     const VecQ q0 = state_.position;
     const VecQ v0 = state_.velocity;
     const VecQ tau0 = tau_motor_;
-    const VecQ tau_start = motor_torque_at(tau0, 0.0);
-    const VecQ tau_mid = motor_torque_at(tau0, 0.5 * h);
-    const VecQ tau_end = motor_torque_at(tau0, h);
+    update_decay(h);
+    const VecQ tau_start = motor_torque_at(tau0, 1.0);
+    const VecQ tau_mid = motor_torque_at(tau0, decay_mid_);
+    const VecQ tau_end = motor_torque_at(tau0, decay_end_);
 
     const Deriv k1 = deriv(q0, v0, tau_start, force, t);
     const VecQ q2 = q0 + 0.5 * h * k1.qd, v2 = v0 + 0.5 * h * k1.qdd;
@@ -402,6 +416,9 @@ class Plant {
   PlantWork work_;
   double time_ = 0.0;
   bool enabled_ = true;
+  double decay_h_ = -1.0;
+  double decay_mid_ = 0.0;
+  double decay_end_ = 0.0;
 };
 
 }  // namespace backdrive::hal::sim
