@@ -225,10 +225,12 @@ class Plant {
 
   /// Plant friction f_p(q, q̇) (model friction scaled plus the extra terms).
   VecQ plant_friction(const VecQ& q, const VecQ& qd) const noexcept {
-    VecQ f = params_.friction_scale * friction(model_, q, qd);
+    VecQ f = params_.friction_scale != 0.0 ? VecQ(params_.friction_scale * friction(model_, q, qd)) : VecQ::Zero();
     for (int i = 0; i < kDof; ++i) {
-      f(i) += params_.extra_viscous(i) * qd(i) +
-              params_.extra_coulomb(i) * std::tanh(qd(i) / params_.coulomb_velocity_scale);
+      f(i) += params_.extra_viscous(i) * qd(i);
+      if (params_.extra_coulomb(i) != 0.0) {
+        f(i) += params_.extra_coulomb(i) * std::tanh(qd(i) / params_.coulomb_velocity_scale);
+      }
     }
     return f;
   }
