@@ -138,5 +138,27 @@ TEST(LoopAlloc, CounterSeesAllocationsOnTheCountedThread) {
   EXPECT_EQ(after - before, 1);
 }
 
+#ifndef NDEBUG
+TEST(LoopAllocDeathTest, EigenHeapAllocationInsideTheTickAbortsInDebugBuilds) {
+  // The guard is live: a dynamic-size Eigen object built in the callback trips
+  // Eigen's malloc check (eigen_assert is active without NDEBUG).
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_DEATH(
+      {
+        runtime::LoopOptions o;
+        o.clock = runtime::ClockMode::kFast;
+        o.duration_s = 0.01;
+        o.handle_signals = false;
+        runtime::ControlLoop<GantryModel> loop(GantryModel{}, o);
+        FakeDevice dev;
+        loop.run(dev, [&](const auto& s) {
+          Eigen::VectorXd v = Eigen::VectorXd::Constant(16, s.time_s);
+          return Vector2(v.head<2>());
+        });
+      },
+      "heap allocation is forbidden");
+}
+#endif
+
 }  // namespace
 }  // namespace backdrive
