@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -221,6 +222,60 @@ TEST(SimConfig, LoadFromFile) {
   EXPECT_EQ(c.file, file.string());
   expect_config_error([&] { load_sim_config(dir / "test.yaml.missing"); }, "(file)", "cannot be opened");
   std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+
+namespace {
+
+// From yaml text to what read() shows: the configured faults, sensors and seed act.
+TEST(SimConfig, ConfiguredDeviceShowsItsFaultsAndIsDeterministic) {
+  const std::string text = R"(
+sim:
+  seed: 9
+  initial_joint_position: [0.3, 1.6]
+  encoder: {counts_per_rev: 100000}
+  ft_sensor: {noise_std_N: 0.2, bandwidth_hz: 100}
+  environment: {type: patient, tremor_amplitude_N: 1, force_noise_std_N: 0.2}
+  faults:
+    - {kind: missed_tick, t_start: 0.010}
+    - {kind: force_nan, t_start: 0.020, axis: 1}
+    - {kind: encoder_stuck, t_start: 0.030, duration: 0.002, joint: 0, value: 0.5}
+)";
+  auto run = [&](const SimConfig& c) {
+    auto dev = make_sim_device(simtest::TwoLink{}, c);
+    EXPECT_EQ(dev->configure(), backdrive::hal::Status::kOk);
+    EXPECT_EQ(dev->activate(), backdrive::hal::Status::kOk);
+    std::vector<SimDevice<simtest::TwoLink>::MeasurementT> out;
+    for (int k = 0; k < 40; ++k) {
+      SimDevice<simtest::TwoLink>::MeasurementT m;
+      dev->read(m);
+      out.push_back(m);
+      SimDevice<simtest::TwoLink>::CommandT cmd;
+      cmd.joint_torque << 0.3, -0.2;
+      dev->write(cmd);
+      dev->advance(0.001);
+    }
+    return out;
+  };
+  const auto a = run(parse(text));
+  EXPECT_EQ(a[10].device_time_ns, a[9].device_time_ns);  // missed tick
+  EXPECT_EQ(a[11].device_time_ns, 11000000);
+  EXPECT_TRUE(std::isnan(a[20].force_sensor(1)));
+  EXPECT_FALSE(std::isnan(a[20].force_sensor(0)));
+  EXPECT_EQ(a[30].joint_position(0), 0.5);
+  EXPECT_EQ(a[31].joint_position(0), 0.5);
+  EXPECT_NE(a[32].joint_position(0), 0.5);
+  const auto b = run(parse(text));
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    if (k == 20) continue;  // NaN != NaN
+    ASSERT_EQ(a[k].force_sensor, b[k].force_sensor) << k;
+    ASSERT_EQ(a[k].joint_position, b[k].joint_position) << k;
+  }
+  SimConfig other = parse(text);
+  other.seed = 10;  // backdrive-run --seed
+  const auto c = run(other);
+  EXPECT_NE(a[5].force_sensor, c[5].force_sensor);
 }
 
 }  // namespace
