@@ -34,6 +34,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -155,7 +156,20 @@ int run_robot(const M& model, Setup& s, const CliOptions& cli) {
       {"channel_prefix", s.telemetry.channel_prefix},
       {"lcm_url", s.telemetry.publish_to_bus ? (s.telemetry.lcm_url ? *s.telemetry.lcm_url : "(LCM default)") : "(none)"},
   };  // (the log's own file name is left out: the same run logged under two names gives identical files)
-  telemetry::Publisher publisher(s.telemetry);  // throws runtime_error on a bad URL or log path
+  // A URL given on the command line or in the yaml must work (else exit 2); LCM's
+  // default bus may be unavailable (no multicast route): then one warning line
+  // and telemetry goes to the log only.
+  std::unique_ptr<telemetry::Publisher> publisher_ptr;
+  try {
+    publisher_ptr = std::make_unique<telemetry::Publisher>(s.telemetry);
+  } catch (const std::runtime_error& e) {
+    if (s.telemetry.lcm_url || !s.telemetry.publish_to_bus) throw;
+    std::fprintf(stderr, "backdrive-run: warning: %s; no LCM bus, telemetry goes to --log only\n", e.what());
+    s.telemetry.publish_to_bus = false;
+    publisher_ptr = std::make_unique<telemetry::Publisher>(s.telemetry);
+    options["lcm_url"] = "(none: LCM default unavailable)";
+  }
+  telemetry::Publisher& publisher = *publisher_ptr;
   telemetry::ConfigMessage cm;
   cm.utime = s.loop.clock == runtime::ClockMode::kFast ? 0 : (runtime::monotonic_ns() + runtime::realtime_offset_ns()) / 1000;
   cm.version = kVersion;
