@@ -181,10 +181,15 @@ int run_robot(const M& model, Setup& s, const CliOptions& cli) {
   loop.set_telemetry(&publisher.ring());
 
   if (!cli.json) {
+    char duration[32];
+    if (s.loop.duration_s > 0) {
+      std::snprintf(duration, sizeof(duration), "%g s", s.loop.duration_s);
+    } else {
+      std::snprintf(duration, sizeof(duration), "until Ctrl-C");
+    }
     std::printf("backdrive-run: %s (%s), controller %s, task %s, %s clock, %s\n", s.info.name.c_str(),
                 s.info.type.c_str(), s.controller_name.c_str(), s.task.name.c_str(),
-                s.loop.clock == runtime::ClockMode::kFast ? "fast" : "real-time",
-                s.loop.duration_s > 0 ? (std::to_string(s.loop.duration_s) + " s").c_str() : "until Ctrl-C");
+                s.loop.clock == runtime::ClockMode::kFast ? "fast" : "real-time", duration);
     std::fflush(stdout);
   }
 
