@@ -47,8 +47,9 @@ add_library(backdrive::lib ALIAS backdrive_lib)
 set_target_properties(backdrive_lib PROPERTIES
   OUTPUT_NAME backdrive EXPORT_NAME lib
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
-target_include_directories(backdrive_lib PUBLIC
-  $<BUILD_INTERFACE:${BACKDRIVE_LCMTYPES_INCLUDE_DIR}>)
+target_include_directories(backdrive_lib
+  PUBLIC $<BUILD_INTERFACE:${BACKDRIVE_LCMTYPES_INCLUDE_DIR}>
+  PRIVATE ${PROJECT_SOURCE_DIR}/src)  # internal headers: #include "config/yaml_section.hpp"
 target_link_libraries(backdrive_lib
   PUBLIC backdrive_core Threads::Threads
   PRIVATE backdrive_warnings urdfdom::urdfdom_model yaml-cpp PkgConfig::LCM)

@@ -1,5 +1,7 @@
 #include "backdrive/controllers/controller_config.hpp"
 
+#include "config/yaml_section.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 namespace backdrive::controllers {
@@ -16,14 +18,7 @@ const LawConfig& ControllerConfig::law(const std::string& law_name) const {
 ControllerConfig load_controller_config(const std::filesystem::path& yaml_file) {
   ControllerConfig cfg;
   cfg.file = yaml_file.string();
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(cfg.file);
-  } catch (const YAML::BadFile&) {
-    throw ConfigError(cfg.file, "(file)", "cannot be opened");
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(cfg.file, "line " + std::to_string(e.mark.line + 1), "YAML syntax: " + e.msg);
-  }
+  const YAML::Node root = config::load_yaml_document(yaml_file);
   const YAML::Node section = root["controller"];
   if (!section) return cfg;
   if (!section.IsMap()) throw ConfigError(cfg.file, "controller", "expected a map");

@@ -1,15 +1,15 @@
 // Reading the `analysis:` section of a robot yaml (backdrive-ellipses).
 #include "backdrive/analysis/analysis_config.hpp"
 
-#include "../robots/yaml_section.hpp"
+#include "config/yaml_section.hpp"
 
 #include <numbers>
 
 namespace backdrive::analysis {
 
 AnalysisConfig load_analysis_config(const std::filesystem::path& yaml_file, int dof) {
-  using robots::detail::YamlSection;
-  const YamlSection doc = robots::detail::load_yaml_file(yaml_file);
+  using config::YamlSection;
+  const YamlSection doc = config::load_yaml_file(yaml_file);
   const YamlSection a = doc.section("analysis");
   a.allow_only({"task", "clock", "torque_bound", "bound_convention", "physical_torque_bound", "note"});
 

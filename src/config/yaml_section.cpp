@@ -1,9 +1,9 @@
-#include "yaml_section.hpp"
+#include "config/yaml_section.hpp"
 
 #include <cmath>
 #include <sstream>
 
-namespace backdrive::robots::detail {
+namespace backdrive::config {
 
 namespace {
 std::string describe(double v) {
@@ -167,22 +167,40 @@ void YamlSection::allow_only(std::initializer_list<const char*> allowed) const {
   }
 }
 
-YamlSection load_yaml_file(const std::filesystem::path& file) {
+namespace {
+[[noreturn]] void throw_syntax(const std::string& name, const YAML::Exception& e) {
+  throw ConfigError(
+      name,
+      "line " + std::to_string(e.mark.line + 1) + ", column " + std::to_string(e.mark.column + 1),
+      "YAML syntax: " + e.msg);
+}
+}  // namespace
+
+YAML::Node load_yaml_document(const std::filesystem::path& file) {
   const std::string name = file.string();
-  YAML::Node root;
   try {
-    root = YAML::LoadFile(name);
+    return YAML::LoadFile(name);
   } catch (const YAML::BadFile&) {
     throw ConfigError(name, "(file)", "cannot be opened");
   } catch (const YAML::Exception& e) {
-    throw ConfigError(
-        name,
-        "line " + std::to_string(e.mark.line + 1) + ", column " + std::to_string(e.mark.column + 1),
-        "YAML syntax: " + e.msg);
+    throw_syntax(name, e);
   }
+}
+
+YAML::Node parse_yaml_document(const std::string& text, const std::string& label) {
+  try {
+    return YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw_syntax(label, e);
+  }
+}
+
+YamlSection load_yaml_file(const std::filesystem::path& file) {
+  const std::string name = file.string();
+  YAML::Node root = load_yaml_document(file);
   if (!root.IsMap())
     throw ConfigError(name, "(document)", "expected a map of sections at the top level");
   return YamlSection(name, root, "");
 }
 
-}  // namespace backdrive::robots::detail
+}  // namespace backdrive::config

@@ -1,5 +1,5 @@
 #pragma once
-// Internal: reading a yaml map with errors that name the file and the element
+// Internal to libbackdrive (src/ is a private include path): reading a yaml map with errors that name the file and the element
 // ("robot.five_bar.ik_branch[1]") and say what was expected.
 
 #include "backdrive/config/error.hpp"
@@ -14,7 +14,7 @@
 #include <utility>
 #include <vector>
 
-namespace backdrive::robots::detail {
+namespace backdrive::config {
 
 class YamlSection {
  public:
@@ -60,6 +60,12 @@ class YamlSection {
 
 /// Parse a yaml file whose top level is a map. ConfigError on a missing file,
 /// a syntax error (with its line) or a non-map document.
+/// The whole document of a yaml file; ConfigError(file, "(file)" or "line L, column C", ...)
+/// when it cannot be opened or parsed. Every loader of a robots/*.yaml section starts here.
+YAML::Node load_yaml_document(const std::filesystem::path& file);
+/// The same for yaml text held in memory (`label` stands for the file in messages).
+YAML::Node parse_yaml_document(const std::string& text, const std::string& label);
+/// load_yaml_document, checked to be a map of sections.
 YamlSection load_yaml_file(const std::filesystem::path& file);
 
 template <int N>
@@ -69,4 +75,4 @@ Vector<N> to_vector(const std::vector<double>& v) {
   return out;
 }
 
-}  // namespace backdrive::robots::detail
+}  // namespace backdrive::config

@@ -4,7 +4,7 @@
 #include "backdrive/robots/load.hpp"
 
 #include "urdf_reader.hpp"
-#include "yaml_section.hpp"
+#include "config/yaml_section.hpp"
 
 #include <cmath>
 #include <numbers>
@@ -16,7 +16,7 @@ namespace {
 
 using detail::Inertia;
 using detail::Urdf;
-using detail::YamlSection;
+using config::YamlSection;
 namespace fs = std::filesystem;
 
 constexpr const char* kTypes[] = {"five_bar", "screw_module", "cartesian_belt", "manus_vertical"};
@@ -36,7 +36,7 @@ struct RobotFile {
 };
 
 RobotFile open_robot(const fs::path& yaml, const char* expected_type) {
-  YamlSection root = detail::load_yaml_file(yaml);
+  YamlSection root = config::load_yaml_file(yaml);
   YamlSection robot = root.section("robot");
   const std::string type = robot.word("type");
   bool known = false;
@@ -148,8 +148,8 @@ void read_workspace(const RobotFile& r, Vector<N>& lo, Vector<N>& hi, bool requi
   if (!s) return;
   s->allow_only({"min", "max"});
   const auto nn = static_cast<std::size_t>(N);
-  lo = detail::to_vector<N>(s->numbers("min", nn, -100.0, 100.0));
-  hi = detail::to_vector<N>(s->numbers("max", nn, -100.0, 100.0));
+  lo = config::to_vector<N>(s->numbers("min", nn, -100.0, 100.0));
+  hi = config::to_vector<N>(s->numbers("max", nn, -100.0, 100.0));
   for (int i = 0; i < N; ++i) {
     if (!(lo[i] < hi[i])) s->fail("max", "entry " + std::to_string(i) + " must exceed min");
   }
@@ -191,7 +191,7 @@ void read_peak_and_kt(const YamlSection& act, ActuatorLimits<N>& l, Vector<N>& k
     }
     l.tau_peak[static_cast<int>(i)] = peak[i] / scale;
   }
-  kt = detail::to_vector<N>(
+  kt = config::to_vector<N>(
       act.numbers_or("torque_constant", std::vector<double>(nn, 0.0), 0.0, 1e3));
 }
 
@@ -319,7 +319,7 @@ FiveBar load_five_bar(const fs::path& yaml_file) {
     if (branch[i] != 1.0 && branch[i] != -1.0) fb.fail("ik_branch", "entries must be +1 or -1");
     m.ik_branch[i] = branch[i] > 0 ? 1 : -1;
   }
-  m.gravity_world = detail::to_vector<2>(fb.numbers_or("gravity_world", {0.0, 0.0}, -100.0, 100.0));
+  m.gravity_world = config::to_vector<2>(fb.numbers_or("gravity_world", {0.0, 0.0}, -100.0, 100.0));
   m.singular_sigma_min = fb.number_or("singular_sigma_min", m.singular_sigma_min, 1e-12, 10.0);
   m.singular_loop_sin_min =
       fb.number_or("singular_loop_sin_min", m.singular_loop_sin_min, 1e-12, 1.0);
@@ -343,7 +343,7 @@ FiveBar load_five_bar(const fs::path& yaml_file) {
   if (act) {
     act->allow_only({"rotor_inertia", "peak_torque", "torque_constant"});
     m.rotor_inertia =
-        detail::to_vector<2>(act->numbers_or("rotor_inertia", {0.0, 0.0}, 0.0, 100.0));
+        config::to_vector<2>(act->numbers_or("rotor_inertia", {0.0, 0.0}, 0.0, 100.0));
     read_peak_and_kt<2>(*act, m.limits, m.torque_constant);
   } else {
     m.limits.tau_peak = m.limits.tau_continuous;
@@ -484,8 +484,8 @@ CartesianBelt load_cartesian_belt(const fs::path& yaml_file) {
   const auto motor = cb.numbers("motor_inertia", 2, 0.0, 1.0);
   const auto pulley = cb.numbers_or("pulley_inertia", {0.0, 0.0}, 0.0, 1.0);
   const auto count = cb.numbers_or("pulleys_per_module", {6.0, 6.0}, 0.0, 100.0);
-  m.origin = detail::to_vector<2>(cb.numbers_or("origin", {0.0, 0.0}, -100.0, 100.0));
-  m.gravity_world = detail::to_vector<2>(cb.numbers_or("gravity_world", {0.0, 0.0}, -100.0, 100.0));
+  m.origin = config::to_vector<2>(cb.numbers_or("origin", {0.0, 0.0}, -100.0, 100.0));
+  m.gravity_world = config::to_vector<2>(cb.numbers_or("gravity_world", {0.0, 0.0}, -100.0, 100.0));
   const auto joints = cb.words("joints", 2);
   std::string base_link;
   for (std::size_t i = 0; i < 2; ++i) {

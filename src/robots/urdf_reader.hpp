@@ -3,7 +3,7 @@
 // element (joint 'elbow' <origin>, link 'upper_arm' <inertial>), and the few
 // rigid-body operations the loaders need.
 
-#include "yaml_section.hpp"
+#include "config/yaml_section.hpp"
 
 #include <urdf_model/model.h>
 #include <Eigen/Geometry>
@@ -15,6 +15,8 @@
 #include <vector>
 
 namespace backdrive::robots::detail {
+
+using config::YamlSection;
 
 /// Rigid-body inertia expressed in some frame.
 struct Inertia {

@@ -1,6 +1,8 @@
 // Non-template parts of the real-time loop: exit reasons, option validation and
 // the `loop:` section of a robot yaml.
 #include "backdrive/config/error.hpp"
+
+#include "config/yaml_section.hpp"
 #include "backdrive/runtime/control_loop.hpp"
 #include "backdrive/runtime/loop_options.hpp"
 
@@ -82,14 +84,7 @@ T read_scalar(const YAML::Node& node, const std::string& file, const std::string
 
 LoopOptions load_loop_options(const std::filesystem::path& yaml_file, LoopOptions o) {
   const std::string file = yaml_file.string();
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(file);
-  } catch (const YAML::BadFile&) {
-    throw ConfigError(file, "(file)", "cannot be opened");
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(file, "line " + std::to_string(e.mark.line + 1), "YAML syntax: " + e.msg);
-  }
+  const YAML::Node root = config::load_yaml_document(yaml_file);
   const YAML::Node loop = root["loop"];
   if (!loop) return o;
   if (!loop.IsMap()) throw ConfigError(file, "loop", "expected a map");

@@ -1,5 +1,7 @@
 // The `task:` section of a robot yaml.
 #include "backdrive/config/error.hpp"
+
+#include "config/yaml_section.hpp"
 #include "backdrive/runtime/clock_task.hpp"
 
 #include <yaml-cpp/yaml.h>
@@ -34,14 +36,7 @@ void TaskConfig::validate() const {
 TaskConfig load_task_config(const std::filesystem::path& yaml_file) {
   TaskConfig cfg;
   cfg.file = yaml_file.string();
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(cfg.file);
-  } catch (const YAML::BadFile&) {
-    throw ConfigError(cfg.file, "(file)", "cannot be opened");
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(cfg.file, "line " + std::to_string(e.mark.line + 1), "YAML syntax: " + e.msg);
-  }
+  const YAML::Node root = config::load_yaml_document(yaml_file);
   const YAML::Node task = root["task"];
   if (!task) return cfg;
   if (!task.IsMap()) throw ConfigError(cfg.file, "task", "expected a map");

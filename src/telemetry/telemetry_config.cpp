@@ -1,6 +1,8 @@
 // The `telemetry:` section of a robot yaml.
 #include "backdrive/telemetry/telemetry_config.hpp"
 
+#include "config/yaml_section.hpp"
+
 #include "backdrive/config/error.hpp"
 
 #include <yaml-cpp/yaml.h>
@@ -12,14 +14,7 @@ namespace backdrive::telemetry {
 PublisherOptions load_telemetry_options(const std::filesystem::path& yaml_file) {
   PublisherOptions o;
   const std::string file = yaml_file.string();
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(file);
-  } catch (const YAML::BadFile&) {
-    throw ConfigError(file, "(file)", "cannot be opened");
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(file, "line " + std::to_string(e.mark.line + 1), "YAML syntax: " + e.msg);
-  }
+  const YAML::Node root = config::load_yaml_document(yaml_file);
   const YAML::Node t = root["telemetry"];
   if (!t) return o;
   if (!t.IsMap()) throw ConfigError(file, "telemetry", "expected a map");

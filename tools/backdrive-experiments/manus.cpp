@@ -11,12 +11,13 @@
 // residual oscillation must be below 0.1 mm.
 
 #include "experiments.hpp"
+#include "backdrive/analysis/analysis_config.hpp"
+#include "backdrive/analysis/clock_task.hpp"
 
 #include "backdrive/controllers/simple_impedance.hpp"
 #include "backdrive/hal/sim/sensors.hpp"
 #include "backdrive/robots/load.hpp"
 
-#include <yaml-cpp/yaml.h>
 
 #include <cmath>
 #include <cstdio>
@@ -31,19 +32,12 @@ constexpr double kDt = 0.001;
 constexpr double kStiffness = 2000.0;
 constexpr double kDamping = 30.0;
 
+// The nine clock points P1..P9 as the robot file's analysis: section places them
+// (the same points backdrive-ellipses tabulates).
 std::vector<Vector2> clock_points(const std::filesystem::path& yaml) {
-  YAML::Node root = YAML::LoadFile(yaml.string());
-  const YAML::Node c = root["analysis"]["clock"];
-  if (!c || !c["centre"] || !c["radius"]) throw ConfigError(yaml.string(), "analysis.clock", "expected centre and radius");
-  const Vector2 centre(c["centre"][0].as<double>(), c["centre"][1].as<double>());
-  const double radius = c["radius"].as<double>();
-  const double p2 = (c["p2_direction_deg"] ? c["p2_direction_deg"].as<double>() : -90.0) * 3.141592653589793 / 180.0;
-  std::vector<Vector2> pts = {centre};
-  for (int i = 0; i < 8; ++i) {
-    const double a = p2 - i * 3.141592653589793 / 4.0;  // clockwise, 45° steps
-    pts.push_back(centre + radius * Vector2(std::cos(a), std::sin(a)));
-  }
-  return pts;
+  const auto cfg = analysis::load_analysis_config(yaml, FiveBar::kDof);
+  const auto points = analysis::clock_points(cfg.clock);
+  return {points.begin(), points.end()};
 }
 
 hal::sim::SimDeviceParams<2, 2> sim_params(const FiveBar& m, std::uint64_t seed, const Vector2& x_start) {

@@ -1,5 +1,7 @@
 #include "backdrive/hal/sim/sim_config.hpp"
 
+#include "config/yaml_section.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -264,12 +266,7 @@ std::vector<std::string> environment_type_names() {
 }
 
 SimConfig parse_sim_config(const std::string& yaml_text, const std::string& label) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(label, "line " + std::to_string(e.mark.line + 1), "YAML syntax: " + e.msg);
-  }
+  const YAML::Node root = config::parse_yaml_document(yaml_text, label);
   try {
     return parse_root(root, label);
   } catch (const YAML::Exception& e) {
@@ -279,14 +276,7 @@ SimConfig parse_sim_config(const std::string& yaml_text, const std::string& labe
 
 SimConfig load_sim_config(const std::filesystem::path& yaml_file) {
   const std::string file = yaml_file.string();
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(file);
-  } catch (const YAML::BadFile&) {
-    throw ConfigError(file, "(file)", "cannot be opened");
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(file, "line " + std::to_string(e.mark.line + 1), "YAML syntax: " + e.msg);
-  }
+  const YAML::Node root = config::load_yaml_document(yaml_file);
   try {
     return parse_root(root, file);
   } catch (const YAML::Exception& e) {
