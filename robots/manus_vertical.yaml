@@ -49,18 +49,23 @@ task:                                  # the task layer's reference (docs/runtim
 controller:
   name: simple
   simple:
+    # MANUS carries the 7.7 kg module here (about 12 kg at the handle): damping
+    # for ζ ≈ 0.6 at 1000 N/m keeps the clock moves inside the 14 N·m bound.
     stiffness: [1000, 1000, 200]
-    damping: [20, 20, 20]
+    damping: [130, 130, 40]
     gravity_compensation: 1
+  joint:                      # joint space (000 eq. 3 as printed): N·m/rad, N·m·s/rad
+    stiffness: [50, 50, 0.0018]   # screw: 200 N/m × (19 mm / 2π)² per motor radian
+    damping: [15, 15, 0.00037]    # ζ ≈ 0.6 with ~3 kg·m² per planar joint; screw: 40 N·s/m × (19 mm / 2π)²
   force-feedback:
     stiffness: [200, 200, 100]
-    damping: [10, 10, 20]
+    damping: [60, 60, 20]
     force_gain: 1
     force_cutoff_hz: 50
     gravity_compensation: 1
   nac:
     stiffness: [200, 200, 100]
-    damping: [10, 10, 10]
+    damping: [60, 60, 10]
     mass_scale: 1.0
     velocity_gain: [300, 300, 600]
     integral_gain: [600, 600, 1200]

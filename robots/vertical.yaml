@@ -67,6 +67,9 @@ controller:
     stiffness: [100]          # N/m
     damping: [20]             # N·s/m
     gravity_compensation: 1
+  joint:                      # joint space (000 eq. 3 as printed) on the motor angle
+    stiffness: [0.00091]      # N·m/rad: 100 N/m × (19 mm / 2π)²
+    damping: [0.00018]        # N·m·s/rad: 20 N·s/m × (19 mm / 2π)²
   force-feedback:             # 000 eq. (5)-(7): F_a = F_pd + K_f (F_pd + F_e)
     stiffness: [100]
     damping: [20]

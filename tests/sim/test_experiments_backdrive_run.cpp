@@ -5,7 +5,7 @@
 // must actually move; on the vertical module (free space) only the F/T
 // sensor's noise reaches the observer: a few mJ at most, never a large deficit.
 
-#include "test_run_support.hpp"
+#include "process.hpp"
 
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wold-style-cast"

@@ -1,7 +1,7 @@
 // backdrive-run refuses a bad configuration with exit status 2 and a message
 // naming the problem, before any torque is written (it never starts the loop:
 // no "ended:" summary, no JSON line).
-#include "test_run_support.hpp"
+#include "process.hpp"
 
 #include <yaml-cpp/yaml.h>
 

@@ -3,7 +3,7 @@
 // configuration, decodes with the generated types (lcm::LogFile) and plays
 // in Debian's lcm-logplayer; --json's last line is one object with the
 // statistics; --channel-prefix renames every channel.
-#include "test_run_support.hpp"
+#include "process.hpp"
 
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wold-style-cast"

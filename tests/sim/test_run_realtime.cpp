@@ -1,6 +1,6 @@
 // backdrive-run on the real-time clock: the tick count, honest latency
 // figures, and a SIGINT that ramps down, flushes the log and says so.
-#include "test_run_support.hpp"
+#include "process.hpp"
 
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wold-style-cast"

@@ -1,42 +1,18 @@
 // Every tool that reads robot files refuses a malformed URDF or YAML with exit
 // status 2 and a message that names the file and the element (issue 2, Must show).
 
+#include "process.hpp"
+
 #include <gtest/gtest.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
-#include <sys/wait.h>
+#include <vector>
 
 namespace fs = std::filesystem;
 
 namespace {
-
-struct Result {
-  int status = -1;
-  std::string output;
-};
-
-Result run(const std::string& command) {
-  Result r;
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  if (pipe == nullptr) return r;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), pipe) != nullptr) r.output += buf.data();
-  const int raw = pclose(pipe);
-  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  return r;
-}
-
-std::string read(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 void write(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
 
@@ -61,32 +37,33 @@ class BrokenRobots : public ::testing::Test {
   void TearDown() override { fs::remove_all(dir_); }
 
   void break_file(const std::string& name, const std::string& from, const std::string& to) {
-    std::string text = read(dir_ / name);
+    std::string text = backdrive::test::slurp(dir_ / name);
     replace_once(text, from, to);
     write(dir_ / name, text);
   }
 
   // Each tool's way of being pointed at a robot file (or the folder of them).
-  std::vector<std::string> commands_for(const std::string& yaml) const {
+  std::vector<std::vector<std::string>> commands_for(const std::string& yaml) const {
     const std::string bin = BACKDRIVE_BIN_DIR;
     const std::string cfg = (dir_ / yaml).string();
     return {
-        bin + "/backdrive-ellipses --config " + cfg,
-        bin + "/backdrive-run --config " + cfg + " --fast --duration 0.01 --lcm-url memq://",
-        bin + "/backdrive-sysid manus-tables --config " + cfg,
-        bin + "/backdrive-experiments run manus-stiffness --robots " + dir_.string(),
+        {bin + "/backdrive-ellipses", "--config", cfg},
+        {bin + "/backdrive-run", "--config", cfg, "--fast", "--duration", "0.01", "--lcm-url", "memq://"},
+        {bin + "/backdrive-sysid", "manus-tables", "--config", cfg},
+        {bin + "/backdrive-experiments", "run", "manus-stiffness", "--robots", dir_.string()},
     };
   }
 
   void expect_all_refuse(const std::string& yaml, const std::string& file_named,
                          const std::string& element_named) {
-    for (const auto& cmd : commands_for(yaml)) {
-      const Result r = run(cmd);
-      EXPECT_EQ(r.status, 2) << cmd << "\n" << r.output;
-      EXPECT_NE(r.output.find(file_named), std::string::npos)
-          << cmd << ": message does not name " << file_named << "\n" << r.output;
-      EXPECT_NE(r.output.find(element_named), std::string::npos)
-          << cmd << ": message does not name " << element_named << "\n" << r.output;
+    for (const auto& argv : commands_for(yaml)) {
+      const auto r = backdrive::test::run_process(argv);
+      const std::string& tool = argv.front();
+      EXPECT_EQ(r.status, 2) << tool << "\n" << r.out << r.err;
+      EXPECT_NE(r.err.find(file_named), std::string::npos)
+          << tool << ": message does not name " << file_named << "\n" << r.err;
+      EXPECT_NE(r.err.find(element_named), std::string::npos)
+          << tool << ": message does not name " << element_named << "\n" << r.err;
     }
   }
 

@@ -1,5 +1,5 @@
 #pragma once
-// Helpers for the tests that run the built backdrive-run (tests/sim/test_run_*.cpp):
+// Helpers for the tests that run the built tools (backdrive-run, -ellipses, ...):
 // start a process, capture its stdout and stderr, wait or signal it.
 
 #include <gtest/gtest.h>
