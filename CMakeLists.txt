@@ -30,6 +30,10 @@ target_include_directories(backdrive_core INTERFACE
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/controllers/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(backdrive_core INTERFACE Eigen3::Eigen)
+# Debug builds of the project (debug and asan presets) arm Eigen's malloc check
+# around every control tick (see include/backdrive/runtime/control_loop.hpp).
+target_compile_definitions(backdrive_core INTERFACE
+  $<BUILD_INTERFACE:$<$<CONFIG:Debug>:EIGEN_RUNTIME_NO_MALLOC>>)
 target_compile_features(backdrive_core INTERFACE cxx_std_20)
 
 # --- LCM message types (src/lcmtypes/*.lcm -> C++ headers, and a jar for lcm-spy)

@@ -3,7 +3,9 @@
 // of 10,000 ticks must be zero, with the telemetry ring, the publisher thread
 // (memq:// bus and a file log) and the safety stage all running. Eigen's own
 // malloc check is armed around the tick in this suite (EIGEN_RUNTIME_NO_MALLOC).
+#ifndef EIGEN_RUNTIME_NO_MALLOC  // debug builds define it for the whole project
 #define EIGEN_RUNTIME_NO_MALLOC
+#endif
 #include "test_loop_support.hpp"
 
 #include "backdrive/runtime/control_loop.hpp"
