@@ -65,6 +65,7 @@ struct Fixture {
   }
   ControlOutput<1, 1> tick_once(double dt = 0.001) {
     in.control.time_s = static_cast<double>(tick) * dt;
+    in.control.period = Seconds(dt);
     in.tick = tick;
     in.device_time_ns = static_cast<std::int64_t>(tick) * 1000000;
     ++tick;
@@ -243,6 +244,59 @@ TEST(Safety, SafeModeIsDampingThenARampToZeroAndLatchesUntilReset) {
   while (f.sup->pop_event(e)) (e.entered_safe_mode ? entered : left)++;
   EXPECT_EQ(entered, 1);
   EXPECT_EQ(left, 1);
+}
+
+TEST(Safety, SafeModeRampsToZeroEvenWhenTheClockIsNaN) {
+  // Safe mode times its damping and ramp from the measured periods, so a broken
+  // time stamp cannot leave the robot in damping + gravity hold for ever.
+  Fixture f;
+  f.healthy(3);
+  f.in.estop_pressed = true;
+  f.set_state(0.0, 0.2, 0.0);
+  ControlOutput<1, 1> out = f.tick_once();
+  ASSERT_TRUE(out.safe_mode);
+  for (int i = 0; i < 1100; ++i) {
+    f.in.control.time_s = std::numeric_limits<double>::quiet_NaN();
+    f.in.tick = f.tick++;
+    out = f.sup->supervise(f.in, Seconds(0.001));
+    ASSERT_TRUE(out.tau_joint.allFinite());
+  }
+  EXPECT_EQ(out.tau_joint[0], 0.0);  // 0.5 s damping + 0.5 s ramp < 1.1 s
+}
+
+TEST(Safety, ForceLimitFollowsTheLawsGravityCompensation) {
+  // A law that does not add g(q) (force feedback with gravity_compensation: 0,
+  // the eq. (7) case) must not have g(q) subtracted from its request.
+  Slider m;
+  m.g0 = 9.81;
+  m.gravity_mass = 1.0;
+  m.limits.tau_peak << 100.0;
+  ControllerConfig cfg;
+  cfg.laws["safety"].values["force_limit_N"] = {40.0};
+  cfg.laws["force-feedback"].values["gravity_compensation"] = {0.0};
+  EXPECT_FALSE(supervisor_params("force-feedback", cfg, m).gravity_in_request);
+  EXPECT_TRUE(supervisor_params("simple", cfg, m).gravity_in_request);
+  cfg.laws["force-feedback"].values["gravity_compensation"] = {1.0};
+  EXPECT_TRUE(supervisor_params("force-feedback", cfg, m).gravity_in_request);
+  cfg.laws["joint"].values["gravity_compensation"] = {0.0};
+  EXPECT_FALSE(supervisor_params("joint", cfg, m).gravity_in_request);
+
+  // With the flag off, 35 N requested is 35 N (no 9.81 N taken out): under the limit;
+  // 45 N is over it even though 45 − 9.81 would not be.
+  double tau = 35.0;
+  auto p = SafetyParams<1, 1>::from_model(m);
+  p.force_limit_N = 40.0;
+  p.gravity_in_request = false;
+  SafetySupervisor<Slider> sup(m, std::make_unique<Constant>(&tau), p);
+  SupervisorInput<1, 1> in;
+  sup.reset(in.control);
+  EXPECT_FALSE(sup.supervise(in, Seconds(0.001)).safe_mode);
+  tau = 45.0;
+  in.tick = 1;
+  in.device_time_ns = 1000000;
+  const auto out = sup.supervise(in, Seconds(0.001));
+  EXPECT_TRUE(out.safe_mode);
+  EXPECT_NE(out.fault_bits & kFaultForceLimit, 0u);
 }
 
 TEST(Safety, NeverExceedsTheLimitsOnAnyTick) {

@@ -135,7 +135,7 @@ int run_robot(const M& model, Setup& s, const CliOptions& cli) {
   runtime::ClockTask<T> task(s.task);
   // The safety supervisor (controller.safety section) as the loop's safety stage.
   controllers::SupervisorStage<M> safety(
-      model, controllers::SafetyParams<M::kDof, M::kTaskDim>::from_config(s.controller_cfg, model));
+      model, controllers::supervisor_params(s.controller_name, s.controller_cfg, model));
   loop.set_safety(&safety);
 
   json options = {

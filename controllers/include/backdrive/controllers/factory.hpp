@@ -25,6 +25,29 @@ namespace backdrive::controllers {
 
 inline std::vector<std::string> controller_names() { return {"simple", "joint", "force-feedback", "nac"}; }
 
+/// The joint-space law's Params from `controller: joint:`.
+template <RobotModel M>
+typename JointImpedance<M>::Params joint_params(const ControllerConfig& cfg) {
+  typename JointImpedance<M>::Params p;
+  p.stiffness = detail::to_vector<M::kDof>(read_numbers(cfg, "joint", "stiffness", M::kDof,
+      std::vector<double>(M::kDof, 50.0)));
+  p.damping = detail::to_vector<M::kDof>(read_numbers(cfg, "joint", "damping", M::kDof,
+      std::vector<double>(M::kDof, 2.0)));
+  p.gravity_compensation = read_numbers(cfg, "joint", "gravity_compensation", 1, {1.0})[0] != 0.0;
+  return p;
+}
+
+/// Whether law `name`, as configured, adds g(q) to the torque it asks for (the
+/// supervisor takes it out before checking the endpoint-force limit).
+template <RobotModel M>
+bool law_adds_gravity(const std::string& name, const ControllerConfig& cfg) {
+  if (name == "simple") return CartesianImpedance<M>::Params::from_config(cfg).gravity_compensation;
+  if (name == "joint") return joint_params<M>(cfg).gravity_compensation;
+  if (name == "force-feedback") return ForceFeedbackImpedance<M>::Params::from_config(cfg).gravity_compensation;
+  if (name == "nac") return NaturalAdmittance<M>::Params::from_config(cfg).gravity_compensation;
+  return true;
+}
+
 /// The bare law (no passivity layer). Throws ConfigError for an unknown name or invalid parameters.
 template <RobotModel M>
 std::unique_ptr<Controller<M::kDof, M::kTaskDim>> make_law(const std::string& name, const ControllerConfig& cfg,
@@ -33,13 +56,8 @@ std::unique_ptr<Controller<M::kDof, M::kTaskDim>> make_law(const std::string& na
     return std::make_unique<CartesianImpedance<M>>(model, CartesianImpedance<M>::Params::from_config(cfg));
   }
   if (name == "joint") {
-    typename JointImpedance<M>::Params p;
-    p.stiffness = detail::to_vector<M::kDof>(read_numbers(cfg, "joint", "stiffness", M::kDof,
-        std::vector<double>(M::kDof, 50.0)));
-    p.damping = detail::to_vector<M::kDof>(read_numbers(cfg, "joint", "damping", M::kDof,
-        std::vector<double>(M::kDof, 2.0)));
     try {
-      return std::make_unique<JointImpedance<M>>(model, p);
+      return std::make_unique<JointImpedance<M>>(model, joint_params<M>(cfg));
     } catch (const ConfigError& e) {
       throw ConfigError(cfg.file, "controller.joint." + e.element(), e.problem());
     }
@@ -64,12 +82,21 @@ std::unique_ptr<Controller<M::kDof, M::kTaskDim>> make_controller(const std::str
   return std::make_unique<PassivityLayer<M>>(model, make_law(name, cfg, model), PassivityParams::from_config(cfg));
 }
 
-/// make_controller wrapped in the safety supervisor (limits from the model, then `controller: safety:`).
+/// The supervisor's limits for law `name` (model limits, then `controller: safety:`).
+template <RobotModel M>
+SafetyParams<M::kDof, M::kTaskDim> supervisor_params(const std::string& name, const ControllerConfig& cfg,
+                                                     const M& model) {
+  auto p = SafetyParams<M::kDof, M::kTaskDim>::from_config(cfg, model);
+  p.gravity_in_request = law_adds_gravity<M>(name, cfg);
+  return p;
+}
+
+/// make_controller wrapped in the safety supervisor.
 template <RobotModel M>
 std::unique_ptr<SafetySupervisor<M>> make_supervised(const std::string& name, const ControllerConfig& cfg,
                                                      const M& model) {
   return std::make_unique<SafetySupervisor<M>>(model, make_controller(name, cfg, model),
-                                               SafetyParams<M::kDof, M::kTaskDim>::from_config(cfg, model));
+                                               supervisor_params(name, cfg, model));
 }
 
 }  // namespace backdrive::controllers

@@ -125,7 +125,8 @@ struct SafetyParams {
   double damping_time_s = 0.5;
   double ramp_time_s = 0.5;
   bool safe_gravity_hold = true;
-  bool gravity_in_request = true;             // the law's τ includes g(q) (for the force check)
+  bool gravity_in_request = true;             // the law's τ includes g(q) (for the force check);
+                                              // factory.hpp supervisor_params() sets it from the law
 
   void validate() const {
     const char* s = "safety";
@@ -308,12 +309,18 @@ class SafetySupervisor final : public Controller<M::kDof, M::kTaskDim> {
     }
     const std::uint32_t now = active | request_faults;
     active_ = now;
+    if (safe_) {
+      // Time in safe mode from the measured periods, so a NaN or frozen clock
+      // cannot stop the ramp to zero (fallback: the nominal 1 ms tick).
+      const double step = in.period.count();
+      safe_elapsed_s_ += (std::isfinite(step) && step > 0.0 && step < 1.0) ? step : 0.001;
+    }
     if (now != kFaultNone) {
       const std::uint32_t added = now & ~latched_;
       latched_ |= now;
       if (!safe_) {
         safe_ = true;
-        t_enter_ = in.time_s;
+        safe_elapsed_s_ = 0.0;
         push_event({in.time_s, latched_, true});
       } else if (added != 0) {
         push_event({in.time_s, latched_, true});
@@ -421,8 +428,8 @@ class SafetySupervisor final : public Controller<M::kDof, M::kTaskDim> {
     return f;
   }
 
-  Vector<kDof> safe_torque(const Input& in, std::uint32_t active) const noexcept {
-    const double t = in.time_s - t_enter_;
+  Vector<kDof> safe_torque(const Input& in, std::uint32_t active) const noexcept {  // damping, then the ramp
+    const double t = safe_elapsed_s_;
     double scale = 1.0;
     if (t > params_.damping_time_s) {
       scale = params_.ramp_time_s > 0.0 ? 1.0 - (t - params_.damping_time_s) / params_.ramp_time_s : 0.0;
@@ -464,7 +471,7 @@ class SafetySupervisor final : public Controller<M::kDof, M::kTaskDim> {
   std::unique_ptr<Base> law_;
   Params params_;
   bool safe_ = false;
-  double t_enter_ = 0.0;
+  double safe_elapsed_s_ = 0.0;  // time spent in safe mode
   std::uint32_t latched_ = kFaultNone;
   std::uint32_t active_ = kFaultNone;
   bool have_prev_ = false;

@@ -2,7 +2,7 @@
 // The safety supervisor as the real-time loop's safety stage
 // (runtime::SafetyStage, include/backdrive/runtime/safety.hpp):
 //
-//   controllers::SupervisorStage<M> stage(model, SafetyParams<..>::from_config(cfg, model));
+//   controllers::SupervisorStage<M> stage(model, supervisor_params(law_name, cfg, model));  // factory.hpp
 //   loop.set_safety(&stage);
 //
 // Each tick the loop runs the law, then apply(in, raw, out): the supervisor's
