@@ -189,3 +189,17 @@ TEST(FaultsLoopLog, TorqueRequestBeyondTheLimitIsASafeModeEventInTheLcmLog) {
   EXPECT_TRUE(has_safe_mode_event(r, kFaultTorqueLimit)) << r.events.size() << " events";
   EXPECT_LE(r.max_ratio, 1.0 + 1e-12);
 }
+
+TEST(FaultsLoopLog, EstopIsASafeModeEventWithZeroTorqueInTheLcmLog) {
+  hal::sim::FaultEvent f;
+  f.kind = hal::sim::FaultKind::kEstop;
+  f.t_start = 1.0;
+  f.t_end = 2.0;
+  const auto r = run_logged({f}, moving_hand(), "estop");
+  bool estop_event = false;
+  for (const auto& e : r.events) {
+    if (e.type == 6 && (static_cast<std::uint32_t>(e.code) & kFaultEstop) != 0) estop_event = true;
+  }
+  EXPECT_TRUE(estop_event) << r.events.size() << " events";
+  EXPECT_LE(r.max_ratio, 1.0 + 1e-12);
+}

@@ -377,6 +377,13 @@ class ControlLoop {
           device_failed = true;
           cmd.joint_torque.setZero();
           device.write(cmd);
+          if (meas.estop_pressed) {
+            // The e-stop chain cut the drives: zero torque on this very tick, and the
+            // log says why the run ends (the supervisor never sees this tick).
+            stats_.fault_bits |= kFaultEstop;
+            push_simple_event(telemetry::EventType::kSafeMode, static_cast<std::int32_t>(kFaultEstop),
+                              "e-stop: device deactivated, zero torque");
+          }
           break;
         }
         // --- estimate
