@@ -231,6 +231,12 @@ void run_loop(hal::sim::SimDevice<M>& dev, Controller<M::kDof, M::kTaskDim>& law
 struct Apparent {
   double mass = 0.0, coulomb = 0.0, gravity = 0.0, stiffness = 0.0, damping = 0.0;
   double rms_residual = 0.0;
+  // The force the linear part M·a + G + K(z − z₀) + B·v leaves unexplained,
+  // f − (M·a + G + K(z − z₀) + B·v) with the coefficients of the joint fit: the
+  // friction as felt, whatever its shape (spikes at reversals included). The
+  // tanh column stays in the fit only so that friction is not taken for B.
+  double friction_rms = 0.0;   // [N]
+  double friction_peak = 0.0;  // max |·| [N]
 };
 
 struct ImpedanceSamples {
@@ -259,6 +265,9 @@ inline Apparent fit_apparent(const ImpedanceSamples& s, double z0, double v_smoo
   const Eigen::VectorXd c = a.colPivHouseholderQr().solve(b);
   Apparent r{c(0), c(1), c(2), c(3), c(4), 0.0};
   r.rms_residual = std::sqrt((a * c - b).squaredNorm() / static_cast<double>(n));
+  const Eigen::VectorXd felt = b - (a * c - a.col(1) * c(1));
+  r.friction_rms = std::sqrt(felt.squaredNorm() / static_cast<double>(n));
+  r.friction_peak = n > 0 ? felt.cwiseAbs().maxCoeff() : 0.0;
   return r;
 }
 

@@ -267,8 +267,16 @@ Result run_nac(const Options& o) {
   const Apparent an = fit_apparent(rn.samples, zc, vs);
   for (const auto& [label, a] : {std::pair{"simple", as}, std::pair{"nac", an}}) {
     char buf[300];
-    std::snprintf(buf, sizeof buf, "%-7s felt: mass %.3f kg, Coulomb %.3f N, K %.2f N/m, B %.2f N·s/m (fit rms %.3f N)",
+    std::snprintf(buf, sizeof buf,
+                  "%-7s felt: mass %.3f kg, signed Coulomb term %+.3f N, K %.2f N/m, B %.2f N·s/m (fit rms %.3f N)",
                   label, a.mass, a.coulomb, a.stiffness, a.damping, a.rms_residual);
+    r.notes.push_back(buf);
+  }
+  for (const auto& [label, a] : {std::pair{"simple", as}, std::pair{"nac", an}}) {
+    char buf[300];
+    std::snprintf(buf, sizeof buf,
+                  "%-7s friction felt (hand force less the fitted M, G, K, B part): rms %.3f N, peak %.3f N", label,
+                  a.friction_rms, a.friction_peak);
     r.notes.push_back(buf);
   }
   // Passivity: the observer's minimum over free (hand-driven) motion, a passive arm, and the wall.
@@ -301,9 +309,10 @@ Result run_nac(const Options& o) {
                 e_arm, e_wall);
   r.notes.push_back(buf);
   const double natural = model.apparent_mass();
-  r.checks.push_back(at_least("friction_reduction", as.coulomb / std::max(std::abs(an.coulomb), 1e-6), 5.0,
-                              "000 §II.B: NAC 'greatly reduced friction'; issue: at least 5 (apparent Coulomb friction, "
-                              "simple over NAC)"));
+  r.checks.push_back(at_least("friction_reduction", as.friction_rms / std::max(an.friction_rms, 1e-9), 5.0,
+                              "000 §II.B: NAC 'greatly reduced friction'; issue: at least 5. Measured: rms of the hand "
+                              "force left after removing the fitted M·a + G + K·z + B·v [N] (the friction felt, reversal "
+                              "spikes included), simple over NAC"));
   r.checks.push_back(within("inertia_ratio", an.mass / natural, 1.0, 0.1,
                             "Newman [17]: NAC keeps the natural inertia (model mass = plant inertia); ±10%"));
   r.checks.push_back(at_least("min_energy_J", std::min({e_free, e_arm, e_wall}), -1e-3,
