@@ -184,8 +184,10 @@ Result run_fig3(const Options& o) {
   const HandRun rf = run_with_hand(model, ff, slow_hand(), zc, 7.0, 1.0, o.seed);
   // Deviation from the ideal spring F = K(z − z₀), and eq. (7)'s prediction of it:
   //   e = M/(1+K_f)·a + F_c/(1+K_f)·tanh(v/v_s) + B·v   (gravity compensated in both laws)
-  auto rms_err = [&](const HandRun& h, double gain, double* predicted) {
-    double se = 0.0, sp = 0.0;
+  // shape: rms(e − p)/rms(p), sample by sample, so a law that renders other
+  // K, B (e.g. eq. (6) as printed: K·K_f/(1+K_f)) fails even if its rms matches.
+  auto rms_err = [&](const HandRun& h, double gain, double* predicted, double* shape, double* diff) {
+    double se = 0.0, sp = 0.0, sd = 0.0;
     const std::size_t n = h.samples.f.size();
     for (std::size_t i = 0; i < n; ++i) {
       const double e = h.samples.f[i] - k * (h.samples.z[i] - zc);
@@ -193,19 +195,33 @@ Result run_fig3(const Options& o) {
                        model.nut_friction.force(h.samples.z[i], h.samples.v[i]) / (1.0 + gain) + b * h.samples.v[i];
       se += e * e;
       sp += p * p;
+      sd += (e - p) * (e - p);
     }
     *predicted = std::sqrt(sp / static_cast<double>(n));
+    *diff = std::sqrt(sd / static_cast<double>(n));
+    *shape = *diff / std::max(*predicted, 1e-12);
     return std::sqrt(se / static_cast<double>(n));
   };
-  double pred_s = 0.0, pred_f = 0.0;
-  const double es = rms_err(rs, 0.0, &pred_s);
-  const double ef = rms_err(rf, kf, &pred_f);
+  double pred_s = 0.0, pred_f = 0.0, shape_s = 0.0, shape_f = 0.0, diff_s = 0.0, diff_f = 0.0;
+  const double es = rms_err(rs, 0.0, &pred_s, &shape_s, &diff_s);
+  const double ef = rms_err(rf, kf, &pred_f, &shape_f, &diff_f);
   r.notes.push_back("100 N/m virtual spring, hand moving ±6 cm at 0.25 Hz; gravity compensated in both laws");
   r.notes.push_back(fmt2("eq. (7) predicts rms deviation %.3f N (simple), %.3f N (force feedback)", pred_s, pred_f));
+  {
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "rms(e - p): %.3f N (simple), %.3f N (force feedback)", diff_s, diff_f);
+    r.notes.push_back(buf);
+  }
   r.checks.push_back(within("rms_error_simple_N", es, pred_s, 0.15 * pred_s,
                             "000 eq. (7) with K_f = 0 on the plant's inertia and friction along the measured motion; ±15%"));
   r.checks.push_back(within("rms_error_ff_N", ef, pred_f, 0.15 * pred_f,
                             "000 eq. (7) with K_f = 5 along the measured motion; ±15%"));
+  r.checks.push_back(at_most("shape_error_simple", shape_s, 0.1,
+                             "000 eq. (7), K_f = 0: rms(e − p)/rms(p) sample by sample along the measured motion, e the "
+                             "deviation from the ideal spring, p eq. (7)'s prediction; at most 0.1"));
+  r.checks.push_back(at_most("shape_error_ff", shape_f, 0.1,
+                             "000 eq. (7), K_f = 5: rms(e − p)/rms(p) sample by sample (eq. (6) as printed renders "
+                             "K·K_f/(1+K_f) and fails here); at most 0.1"));
   r.checks.push_back(at_least("error_ratio", es / ef, 4.0,
                               "000 Fig. 3: force feedback brings the curve much closer to the ideal spring (issue: at least 4)"));
   if (o.plot) {
