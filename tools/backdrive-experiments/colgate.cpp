@@ -139,20 +139,31 @@ Result run_colgate(const Options& o) {
                 "with one more tick of command latency the measured limit drops to %.2f (the delay is itself active)",
                 measured_latency1);
   r.notes.push_back(buf);
+  // pc_stable assumes zero command latency (the command applied in the tick it
+  // is computed). With the one tick every other experiment uses, the passivity
+  // controller does not hold K_f = 5 (reported as a note, not checked).
   const ColgateRun pc_on = run_once(tp, 5.0, true, 0, 3.0);
   const ColgateRun pc_off = run_once(tp, 5.0, false, 0, 3.0);
+  const ColgateRun pc_on1 = run_once(tp, 5.0, true, 1, 3.0);
   std::snprintf(buf, sizeof buf, "K_f = 5: passivity controller on: late peak %.4f mm, observer min %.3g J; off: late peak %.4g mm",
                 1e3 * pc_on.late_peak, pc_on.min_energy, 1e3 * pc_off.late_peak);
   r.notes.push_back(buf);
+  std::snprintf(buf, sizeof buf,
+                "K_f = 5 with one tick of command latency (not checked): passivity controller on: late peak %.4g mm, "
+                "observer min %.3g J",
+                1e3 * pc_on1.late_peak, pc_on1.min_energy);
+  r.notes.push_back(buf);
   r.checks.push_back(within("kf_limit_measured", measured, theory, 0.2 * theory,
                             "Colgate [16]: Re Y(jω) ∝ b·m1·ω⁴(m1 − K_f·m2), so K_f ≤ m1/m2 (kf_limit_theory); ±20% "
-                            "for the 1 kHz sampling"));
+                            "for the 1 kHz sampling; run with zero command latency, to compare with the "
+                            "continuous-time theory (one tick of latency: see the note)"));
   r.checks.push_back(at_most("pc_stable", 1e3 * pc_on.late_peak, 1.0,
                              "issue: with the passivity controller, K_f = 5 against the wall stays bounded: peak "
-                             "oscillation below 1 mm after 1 s"));
+                             "oscillation below 1 mm after 1 s. Assumes zero command latency (the command applied in "
+                             "the tick it is computed); with one tick it is not met (see the note)"));
   r.checks.push_back(at_least("pc_off_unstable", 1e3 * pc_off.late_peak, 1.0,
-                              "control: without the passivity controller the same K_f = 5 contact is unstable "
-                              "(so pc_stable is the controller's doing)"));
+                              "control: without the passivity controller the same K_f = 5 contact (zero latency) is "
+                              "unstable (so pc_stable is the controller's doing)"));
   return r;
 }
 
