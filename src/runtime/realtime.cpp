@@ -3,7 +3,9 @@
 #include <atomic>
 #include <cerrno>
 #include <csignal>
+#include <cstdio>
 #include <cstring>
+#include <memory>
 #include <stdexcept>
 
 #include <pthread.h>
@@ -68,13 +70,33 @@ int pick_cpu(int requested) {
   }
   return last;
 }
+// The new thread names itself before it runs `fn`, so code in `fn` already sees
+// its name (naming it from the parent after pthread_create raced with it).
+struct NamedStart {
+  void* (*fn)(void*);
+  void* arg;
+  char name[16];  // the kernel's limit, with the terminating NUL
+};
+
+void* named_entry(void* p) {
+  NamedStart start = *static_cast<NamedStart*>(p);
+  delete static_cast<NamedStart*>(p);
+  pthread_setname_np(pthread_self(), start.name);
+  return start.fn(start.arg);
+}
 }  // namespace
 
-std::uint64_t start_thread(const char* name, void* (*fn)(void*), void* arg,
+std::uint64_t start_thread(const char* name, void* (*user_fn)(void*), void* user_arg,
                            const RealtimeRequest& request, RealtimeReport* report) {
   RealtimeReport local;
   RealtimeReport& rep = report != nullptr ? *report : local;
   rep.requested = request.enable;
+  auto start = std::make_unique<NamedStart>();
+  start->fn = user_fn;
+  start->arg = user_arg;
+  std::snprintf(start->name, sizeof(start->name), "%s", name);
+  void* (*const fn)(void*) = named_entry;
+  void* const arg = start.get();
   pthread_t thread{};
   int rc = -1;
   if (request.enable) {
@@ -119,7 +141,7 @@ std::uint64_t start_thread(const char* name, void* (*fn)(void*), void* arg,
     rc = pthread_create(&thread, nullptr, fn, arg);
     if (rc != 0) throw std::runtime_error(std::string("cannot start thread ") + name + ": " + std::strerror(rc));
   }
-  pthread_setname_np(thread, name);
+  start.release();  // the thread owns it now (named_entry deletes it)
   return static_cast<std::uint64_t>(thread);
 }
 

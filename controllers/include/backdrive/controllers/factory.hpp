@@ -29,11 +29,9 @@ inline std::vector<std::string> controller_names() { return {"simple", "joint", 
 template <RobotModel M>
 typename JointImpedance<M>::Params joint_params(const ControllerConfig& cfg) {
   typename JointImpedance<M>::Params p;
-  p.stiffness = detail::to_vector<M::kDof>(read_numbers(cfg, "joint", "stiffness", M::kDof,
-      std::vector<double>(M::kDof, 50.0)));
-  p.damping = detail::to_vector<M::kDof>(read_numbers(cfg, "joint", "damping", M::kDof,
-      std::vector<double>(M::kDof, 2.0)));
-  p.gravity_compensation = read_numbers(cfg, "joint", "gravity_compensation", 1, {1.0})[0] != 0.0;
+  p.stiffness = detail::read_vector<M::kDof>(cfg, "joint", "stiffness", p.stiffness);
+  p.damping = detail::read_vector<M::kDof>(cfg, "joint", "damping", p.damping);
+  p.gravity_compensation = detail::read_scalar(cfg, "joint", "gravity_compensation", 1.0) != 0.0;
   return p;
 }
 
@@ -56,11 +54,9 @@ std::unique_ptr<Controller<M::kDof, M::kTaskDim>> make_law(const std::string& na
     return std::make_unique<CartesianImpedance<M>>(model, CartesianImpedance<M>::Params::from_config(cfg));
   }
   if (name == "joint") {
-    try {
-      return std::make_unique<JointImpedance<M>>(model, joint_params<M>(cfg));
-    } catch (const ConfigError& e) {
-      throw ConfigError(cfg.file, "controller.joint." + e.element(), e.problem());
-    }
+    const auto p = joint_params<M>(cfg);
+    detail::validate_for_file(p, cfg, "joint");
+    return std::make_unique<JointImpedance<M>>(model, p);
   }
   if (name == "force-feedback") {
     return std::make_unique<ForceFeedbackImpedance<M>>(model,

@@ -8,6 +8,7 @@
 #include "backdrive/config/error.hpp"
 #include "backdrive/controller.hpp"
 #include "backdrive/controllers/controller_config.hpp"
+#include "backdrive/controllers/law_support.hpp"
 #include "backdrive/robots/model.hpp"
 
 #include <Eigen/LU>
@@ -17,25 +18,6 @@
 
 namespace backdrive::controllers {
 
-namespace detail {
-template <int N>
-inline void check_nonnegative(const Vector<N>& v, const char* law, const char* field,
-                              double max_value) {
-  for (int i = 0; i < N; ++i) {
-    if (!std::isfinite(v[i]) || v[i] < 0.0 || v[i] > max_value) {
-      throw ConfigError(std::string("controller.") + law, field,
-                        "entry " + std::to_string(i) + " = " + std::to_string(v[i]) +
-                            " outside the allowed range [0, " + std::to_string(max_value) + "]");
-    }
-  }
-}
-template <int N>
-inline Vector<N> to_vector(const std::vector<double>& v) {
-  Vector<N> out;
-  for (int i = 0; i < N; ++i) out[i] = v[static_cast<std::size_t>(i)];
-  return out;
-}
-}  // namespace detail
 
 /// Cartesian simple impedance: the endpoint feels a spring K and damper B to the virtual
 /// trajectory (x₀, ẋ₀) = (in.x_ref, in.xd_ref).
@@ -55,22 +37,15 @@ class CartesianImpedance final : public Controller<M::kDof, M::kTaskDim> {
 
     /// Throws ConfigError naming the field and the allowed range.
     void validate() const {
-      detail::check_nonnegative<kTask>(stiffness, "simple", "stiffness", 1e6);
-      detail::check_nonnegative<kTask>(damping, "simple", "damping", 1e5);
+      detail::check_range_each<kTask>(stiffness, "simple", "stiffness", 0.0, 1e6);
+      detail::check_range_each<kTask>(damping, "simple", "damping", 0.0, 1e5);
     }
     static Params from_config(const ControllerConfig& cfg) {
       Params p;
-      const Params d;
-      p.stiffness = detail::to_vector<kTask>(read_numbers(cfg, "simple", "stiffness", kTask,
-          std::vector<double>(d.stiffness.data(), d.stiffness.data() + kTask)));
-      p.damping = detail::to_vector<kTask>(read_numbers(cfg, "simple", "damping", kTask,
-          std::vector<double>(d.damping.data(), d.damping.data() + kTask)));
-      p.gravity_compensation = read_numbers(cfg, "simple", "gravity_compensation", 1, {1.0})[0] != 0.0;
-      try {
-        p.validate();
-      } catch (const ConfigError& e) {
-        throw ConfigError(cfg.file, "controller.simple." + e.element(), e.problem());
-      }
+      p.stiffness = detail::read_vector<kTask>(cfg, "simple", "stiffness", p.stiffness);
+      p.damping = detail::read_vector<kTask>(cfg, "simple", "damping", p.damping);
+      p.gravity_compensation = detail::read_scalar(cfg, "simple", "gravity_compensation", 1.0) != 0.0;
+      detail::validate_for_file(p, cfg, "simple");
       return p;
     }
   };
@@ -115,8 +90,8 @@ class JointImpedance final : public Controller<M::kDof, M::kTaskDim> {
     Vector<kDof> damping = Vector<kDof>::Constant(2.0);     // N·m·s/rad
     bool gravity_compensation = true;
     void validate() const {
-      detail::check_nonnegative<kDof>(stiffness, "joint", "stiffness", 1e6);
-      detail::check_nonnegative<kDof>(damping, "joint", "damping", 1e5);
+      detail::check_range_each<kDof>(stiffness, "joint", "stiffness", 0.0, 1e6);
+      detail::check_range_each<kDof>(damping, "joint", "damping", 0.0, 1e5);
     }
   };
 
