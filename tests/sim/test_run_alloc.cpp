@@ -20,22 +20,7 @@
 #include <filesystem>
 #include <new>
 
-namespace {
-thread_local bool t_count_here = false;
-std::atomic<long> g_rt_allocations{0};
-void* counted(std::size_t n) {
-  if (t_count_here) g_rt_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-}  // namespace
-
-void* operator new(std::size_t n) { return counted(n); }
-void* operator new[](std::size_t n) { return counted(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#include "alloc_counter.hpp"
 
 namespace backdrive {
 namespace {
@@ -69,8 +54,8 @@ TEST(RunAlloc, ManusDemoTicksAllocateNothing) {
   loop.run(*device, [&](runtime::ControlLoop<robots::FiveBar>::State& s) {
     if (n++ == 0) {
       task.start(s.task.position);
-      t_count_here = true;
-      at_first = g_rt_allocations.load();
+      backdrive::test::alloc::this_thread = true;
+      at_first = backdrive::test::alloc::count.load();
     }
     const auto ref = task.update(s.time_s);
     if (ref.target_changed) {
@@ -81,10 +66,10 @@ TEST(RunAlloc, ManusDemoTicksAllocateNothing) {
     s.x_ref = ref.x;
     s.xd_ref = ref.xd;
     auto out = law->update(s, s.period);
-    during = g_rt_allocations.load() - at_first;
+    during = backdrive::test::alloc::count.load() - at_first;
     return out;
   });
-  t_count_here = false;
+  backdrive::test::alloc::this_thread = false;
   pub.stop();
   std::filesystem::remove(log);
   EXPECT_EQ(n, 10000);
@@ -94,3 +79,14 @@ TEST(RunAlloc, ManusDemoTicksAllocateNothing) {
 
 }  // namespace
 }  // namespace backdrive
+
+TEST(AllocCounter, SeesAnAllocationOnACountingThread) {
+  // The zero-allocation checks above mean something only if the counter counts.
+  namespace alloc = backdrive::test::alloc;
+  const long before = alloc::count.load();
+  alloc::this_thread = true;
+  void* probe = ::operator new(16);  // a direct call: never elided
+  alloc::this_thread = false;
+  ::operator delete(probe);
+  EXPECT_EQ(alloc::count.load() - before, 1);
+}

@@ -97,18 +97,9 @@ struct SliderSim {
 // Allocation counting: each test executable that includes this header with
 // CTL_TEST_COUNT_ALLOCATIONS defined replaces the global operator new.
 #ifdef CTL_TEST_COUNT_ALLOCATIONS
+#define BACKDRIVE_COUNT_EVERY_ALLOCATION
+#include "alloc_counter.hpp"
 namespace ctl_test {
-inline long g_allocations = 0;
-[[gnu::noinline]] inline void* counted_alloc(std::size_t n) {
-  ++g_allocations;
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
+inline std::atomic<long>& g_allocations = backdrive::test::alloc::count;
 }  // namespace ctl_test
-void* operator new(std::size_t n) { return ctl_test::counted_alloc(n); }
-void* operator new[](std::size_t n) { return ctl_test::counted_alloc(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 #endif

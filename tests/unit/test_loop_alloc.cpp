@@ -18,31 +18,7 @@
 #include <filesystem>
 #include <new>
 
-namespace {
-thread_local bool t_count_here = false;
-std::atomic<long> g_rt_allocations{0};
-
-void* counted_alloc(std::size_t n) {
-  if (t_count_here) g_rt_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-}  // namespace
-
-void* operator new(std::size_t n) { return counted_alloc(n); }
-void* operator new[](std::size_t n) { return counted_alloc(n); }
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
-  if (t_count_here) g_rt_allocations.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(n == 0 ? 1 : n);
-}
-void* operator new[](std::size_t n, const std::nothrow_t&) noexcept {
-  if (t_count_here) g_rt_allocations.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(n == 0 ? 1 : n);
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#include "alloc_counter.hpp"
 
 namespace backdrive {
 namespace {
@@ -71,11 +47,11 @@ AllocRun run_counting(runtime::ClockMode clock, double duration_s, telemetry::Pu
     // step of the tick cycle in between (read, estimate, law, safety, write,
     // telemetry enqueue, statistics, plant, sleep) runs on this thread.
     if (res.callback_ticks == 0) {
-      t_count_here = true;
-      at_start = g_rt_allocations.load();
+      backdrive::test::alloc::this_thread = true;
+      at_start = backdrive::test::alloc::count.load();
     }
     ++res.callback_ticks;
-    res.during_ticks = g_rt_allocations.load() - at_start;  // up to this tick
+    res.during_ticks = backdrive::test::alloc::count.load() - at_start;  // up to this tick
     if (res.callback_ticks % 1000 == 0) {
       loop.emit_target(static_cast<int>(res.callback_ticks / 1000), s.task.position);  // events too
     }
@@ -85,7 +61,7 @@ AllocRun run_counting(runtime::ClockMode clock, double duration_s, telemetry::Pu
     out.x_ref = Vector2(0.15, 0.25);
     return out;
   });
-  t_count_here = false;
+  backdrive::test::alloc::this_thread = false;
   return res;
 }
 
@@ -127,16 +103,16 @@ TEST(LoopAlloc, CounterSeesAllocationsOnTheCountedThread) {
   int n = 0;
   loop.run(dev, [&](const auto&) {
     if (n == 0) {
-      t_count_here = true;
-      before = g_rt_allocations.load();
+      backdrive::test::alloc::this_thread = true;
+      before = backdrive::test::alloc::count.load();
       volatile int* p = new int(3);
       delete p;
-      after = g_rt_allocations.load();
+      after = backdrive::test::alloc::count.load();
     }
     ++n;
     return Vector2::Zero().eval();
   });
-  t_count_here = false;
+  backdrive::test::alloc::this_thread = false;
   EXPECT_EQ(after - before, 1);
 }
 
@@ -164,3 +140,14 @@ TEST(LoopAllocDeathTest, EigenHeapAllocationInsideTheTickAbortsInDebugBuilds) {
 
 }  // namespace
 }  // namespace backdrive
+
+TEST(AllocCounter, SeesAnAllocationOnACountingThread) {
+  // The zero-allocation checks above mean something only if the counter counts.
+  namespace alloc = backdrive::test::alloc;
+  const long before = alloc::count.load();
+  alloc::this_thread = true;
+  void* probe = ::operator new(16);  // a direct call: never elided
+  alloc::this_thread = false;
+  ::operator delete(probe);
+  EXPECT_EQ(alloc::count.load() - before, 1);
+}

@@ -11,24 +11,8 @@
 #include <cstdlib>
 #include <new>
 
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#define BACKDRIVE_COUNT_EVERY_ALLOCATION
+#include "alloc_counter.hpp"
 
 namespace backdrive::robots {
 namespace {
@@ -60,7 +44,7 @@ long allocations_during_ticks(const M& m, int n) {
   using X = Vector<M::kTaskDim>;
   const X centre = 0.5 * (m.workspace_min + m.workspace_max);
   double sink = 0.0;
-  const long before = g_allocations.load();
+  const long before = backdrive::test::alloc::count.load();
   for (int k = 0; k < n; ++k) {
     const X x = centre + 0.01 * X::Constant(std::sin(0.01 * k));
     const auto ik = inverse_kinematics(m, x);
@@ -71,7 +55,7 @@ long allocations_during_ticks(const M& m, int n) {
             gravity(m, q).sum() + friction(m, q, qd).sum() + potential_energy(m, q) +
             singularity(m, q).measure;
   }
-  const long after = g_allocations.load();
+  const long after = backdrive::test::alloc::count.load();
   EXPECT_TRUE(std::isfinite(sink));
   return after - before;
 }
@@ -91,10 +75,10 @@ TEST(RobotModelsRealTime, AllocateNothing) {
   const auto cb = load_cartesian_belt(test::robots_dir() / "motus.yaml");
   const auto mv = load_manus_vertical(test::robots_dir() / "manus_vertical.yaml");
   // The counter does see allocations (so a zero below means something).
-  const long before = g_allocations.load();
+  const long before = backdrive::test::alloc::count.load();
   void* probe = ::operator new(16);  // a direct call: never elided
   ::operator delete(probe);
-  ASSERT_EQ(g_allocations.load() - before, 1);
+  ASSERT_EQ(backdrive::test::alloc::count.load() - before, 1);
 
   EXPECT_EQ(allocations_during_ticks(fb, 1000), 0);
   EXPECT_EQ(allocations_during_ticks(gen, 1000), 0);

@@ -14,38 +14,7 @@
 #include <memory>
 #include <new>
 
-namespace {
-std::atomic<long> g_allocations{0};
-std::atomic<bool> g_counting{false};
-
-void* counted_alloc(std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (n == 0) n = 1;
-  void* p = std::malloc(n);
-  if (!p) throw std::bad_alloc();
-  return p;
-}
-void* counted_alloc_aligned(std::size_t n, std::size_t align) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (align < sizeof(void*)) align = sizeof(void*);
-  void* p = nullptr;
-  if (posix_memalign(&p, align, n == 0 ? 1 : n) != 0) throw std::bad_alloc();
-  return p;
-}
-}  // namespace
-
-void* operator new(std::size_t n) { return counted_alloc(n); }
-void* operator new[](std::size_t n) { return counted_alloc(n); }
-void* operator new(std::size_t n, std::align_val_t a) { return counted_alloc_aligned(n, static_cast<std::size_t>(a)); }
-void* operator new[](std::size_t n, std::align_val_t a) { return counted_alloc_aligned(n, static_cast<std::size_t>(a)); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+#include "alloc_counter.hpp"
 
 namespace {
 
@@ -55,11 +24,11 @@ using ArmDevice = SimDevice<simtest::TwoLink>;
 
 struct Counting {
   Counting() {
-    g_allocations = 0;
-    g_counting = true;
+    backdrive::test::alloc::count = 0;
+    backdrive::test::alloc::all_threads = true;
   }
-  ~Counting() { g_counting = false; }
-  long count() const { return g_allocations.load(); }
+  ~Counting() { backdrive::test::alloc::all_threads = false; }
+  long count() const { return backdrive::test::alloc::count.load(); }
 };
 
 ArmDevice::Params noisy_params() {
@@ -143,3 +112,14 @@ TEST(SimAlloc, PlantStepAllocatesNothing) {
 }
 
 }  // namespace
+
+TEST(AllocCounter, SeesAnAllocationOnACountingThread) {
+  // The zero-allocation checks above mean something only if the counter counts.
+  namespace alloc = backdrive::test::alloc;
+  const long before = alloc::count.load();
+  alloc::this_thread = true;
+  void* probe = ::operator new(16);  // a direct call: never elided
+  alloc::this_thread = false;
+  ::operator delete(probe);
+  EXPECT_EQ(alloc::count.load() - before, 1);
+}
