@@ -6,7 +6,11 @@
 // An allocation is counted while alloc::all_threads is true, or on a thread
 // whose alloc::this_thread is true (the real-time thread's own allocations,
 // whatever the publisher thread does). Define BACKDRIVE_COUNT_EVERY_ALLOCATION
-// before including it to start with all_threads = true.
+// before including it to start with all_threads = true. Every suite that
+// includes it also gets the self-check below: the zero-allocation checks mean
+// something only if the counter counts.
+
+#include <gtest/gtest.h>
 
 #include <atomic>
 #include <cstddef>
@@ -67,3 +71,15 @@ void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+
+TEST(AllocCounter, SeesAnAllocationOnACountingThread) {
+  namespace alloc = backdrive::test::alloc;
+  const bool all = alloc::all_threads.exchange(false);
+  const long before = alloc::count.load();
+  alloc::this_thread = true;
+  void* probe = ::operator new(16);  // a direct call: never elided
+  alloc::this_thread = false;
+  ::operator delete(probe);
+  alloc::all_threads = all;
+  EXPECT_EQ(alloc::count.load() - before, 1);
+}

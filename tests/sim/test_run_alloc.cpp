@@ -79,14 +79,3 @@ TEST(RunAlloc, ManusDemoTicksAllocateNothing) {
 
 }  // namespace
 }  // namespace backdrive
-
-TEST(AllocCounter, SeesAnAllocationOnACountingThread) {
-  // The zero-allocation checks above mean something only if the counter counts.
-  namespace alloc = backdrive::test::alloc;
-  const long before = alloc::count.load();
-  alloc::this_thread = true;
-  void* probe = ::operator new(16);  // a direct call: never elided
-  alloc::this_thread = false;
-  ::operator delete(probe);
-  EXPECT_EQ(alloc::count.load() - before, 1);
-}
