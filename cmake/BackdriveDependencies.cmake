@@ -19,3 +19,8 @@ endif()
 if(BACKDRIVE_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
 endif()
+# orocos-kdl: only the benchmarks' side-by-side comparison and its agreement
+# test use it (issue 12); the library itself does not.
+if(BACKDRIVE_BUILD_BENCHMARKS OR BACKDRIVE_BUILD_TESTS)
+  pkg_check_modules(KDL REQUIRED IMPORTED_TARGET orocos-kdl)
+endif()

@@ -47,3 +47,9 @@ file(GLOB _extra CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
 foreach(f ${_extra})
   include(${f})
 endforeach()
+
+# The KDL side-by-side's agreement test shares the benchmark's chains (tools/bench/).
+if(TARGET test_kdl_agreement)
+  target_include_directories(test_kdl_agreement PRIVATE ${PROJECT_SOURCE_DIR}/tools/bench)
+  target_link_libraries(test_kdl_agreement PRIVATE PkgConfig::KDL)
+endif()

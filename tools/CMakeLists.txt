@@ -33,12 +33,12 @@ foreach(dir ${_dirs})
 endforeach()
 
 
-# Google Benchmark suites: tools/bench/bench_NAME.cpp -> build/bin/bench_NAME.
+# backdrive-bench: the Google Benchmark suite (tools/bench/*.cpp, one binary;
+# docs/performance.md). tools/bench_summary.py turns its JSON into the targets table.
 if(BACKDRIVE_BUILD_BENCHMARKS)
-  file(GLOB _benches CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/bench_*.cpp)
-  foreach(src ${_benches})
-    get_filename_component(name ${src} NAME_WE)
-    add_executable(${name} ${src})
-    target_link_libraries(${name} PRIVATE backdrive_tool_deps benchmark::benchmark)
-  endforeach()
+  file(GLOB _bench_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
+  add_executable(backdrive-bench ${_bench_srcs})
+  target_link_libraries(backdrive-bench PRIVATE backdrive_tool_deps benchmark::benchmark PkgConfig::KDL)
+  target_include_directories(backdrive-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/bench)
+  install(TARGETS backdrive-bench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()

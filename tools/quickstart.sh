@@ -17,7 +17,7 @@ PACKAGES=(
   liblcm-dev liblcm-bin liblcm-java libglib2.0-dev default-jdk-headless
   libceres-dev libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev
-  rt-tests
+  rt-tests liborocos-kdl-dev
 )
 
 say() { printf '[quickstart] %s\n' "$*"; }

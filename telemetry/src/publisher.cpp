@@ -230,6 +230,11 @@ void Publisher::publish_config(const ConfigMessage& config) {
   impl_->send(impl_->ch_config, config.utime, m);
 }
 
+void Publisher::publish_now(const Record& record) {
+  if (impl_->started) throw std::logic_error("Publisher::publish_now while the telemetry thread runs");
+  impl_->handle(record);
+}
+
 void Publisher::start() {
   if (impl_->started) return;
   impl_->stop.store(false);

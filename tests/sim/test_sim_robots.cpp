@@ -194,7 +194,7 @@ namespace {
 // changes speed, not physics).
 template <RobotModel M>
 void expect_terms_match(const M& m, const Vector<M::kTaskDim>& x, std::uint64_t seed) {
-  static_assert(HasModelTerms<M>);
+  static_assert(robots::HasModelTerms<M>);
   SimRng rng(seed);
   const auto ik = inverse_kinematics(m, x);
   ASSERT_TRUE(ik.ok);
@@ -205,14 +205,14 @@ void expect_terms_match(const M& m, const Vector<M::kTaskDim>& x, std::uint64_t 
       q(i) += 0.05 * rng.gaussian();
       qd(i) = 2.0 * rng.gaussian();
     }
-    const auto t = ModelTerms<M>::compute(m, q, qd);
+    const auto t = robots::ModelTerms<M>::compute(m, q, qd);
     const double s = 1.0 + mass_matrix(m, q).norm();
     EXPECT_LT((t.mass_matrix - mass_matrix(m, q)).norm(), 1e-12 * s);
     EXPECT_LT((t.coriolis - coriolis(m, q, qd)).norm(), 1e-12 * s * (1.0 + qd.squaredNorm()));
     EXPECT_LT((t.gravity - gravity(m, q)).norm(), 1e-12 * (1.0 + gravity(m, q).norm()));
     EXPECT_LT((t.jacobian - jacobian(m, q)).norm(), 1e-12);
     EXPECT_LT((t.position - forward_kinematics(m, q)).norm(), 1e-12);
-    const auto hk = ModelTerms<M>::kinematics(m, q);
+    const auto hk = robots::ModelTerms<M>::kinematics(m, q);
     EXPECT_LT((hk.jacobian - jacobian(m, q)).norm(), 1e-12);
     EXPECT_LT((hk.position - forward_kinematics(m, q)).norm(), 1e-12);
   }

@@ -1,4 +1,4 @@
-// Speed of the --fast pipeline (issue 3: >= 100x real time including the log):
+// Speed of the --fast pipeline (issue 12's target: >= 500x real time including the log):
 // the MANUS demo of backdrive-run -- simulated plant, simple impedance, safety
 // supervisor, clock task, telemetry ring, publisher thread and LCM event log --
 // in-process.
@@ -16,8 +16,9 @@
 #include "backdrive/runtime/system.hpp"
 #include "backdrive/telemetry/publisher.hpp"
 
-#include <benchmark/benchmark.h>
+#include "bench_registry.hpp"
 
+#include <cstdlib>
 #include <filesystem>
 
 namespace {
@@ -55,7 +56,6 @@ void BM_FastDemoWithLog(benchmark::State& state) {
       benchmark::Counter(duration_s * 1000.0 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   std::filesystem::remove(log);
 }
-BENCHMARK(BM_FastDemoWithLog)->Arg(60)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 
 // The loop's own cost per tick: schedule bookkeeping, estimation, safety,
 // statistics, with a device and law that do (almost) nothing.
@@ -119,8 +119,18 @@ void BM_LoopOverheadPerTick(benchmark::State& state) {
   state.counters["ns_per_tick"] =
       benchmark::Counter(static_cast<double>(ticks), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
-BENCHMARK(BM_LoopOverheadPerTick)->Unit(benchmark::kMillisecond)->UseRealTime();
+const backdrive::bench::Registrar run_fast([] {
+  // 60 s of the demo with its log; speedup = simulated s / wall s (target >= 500).
+  // The smoke run (BACKDRIVE_BENCH_SMOKE set, ctest) keeps the name, runs 2 s once.
+  const bool smoke = std::getenv("BACKDRIVE_BENCH_SMOKE") != nullptr;
+  benchmark::RegisterBenchmark("run_fast/manus/60s_with_log", BM_FastDemoWithLog)
+      ->Arg(smoke ? 2 : 60)
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime()
+      ->Iterations(smoke ? 1 : 3);
+  benchmark::RegisterBenchmark("loop/null_device/overhead", BM_LoopOverheadPerTick)
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
+});
 
 }  // namespace
-
-BENCHMARK_MAIN();

@@ -7,6 +7,7 @@
 #include "backdrive/robots/friction.hpp"
 #include "backdrive/robots/manus_vertical.hpp"
 #include "backdrive/robots/model.hpp"
+#include "backdrive/robots/model_terms.hpp"
 #include "backdrive/robots/screw_module.hpp"
 
 namespace backdrive::robots {

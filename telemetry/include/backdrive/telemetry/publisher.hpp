@@ -53,6 +53,11 @@ class Publisher {
   /// Publish and log the configuration now (call before start(), so it is first).
   void publish_config(const ConfigMessage& config);
 
+  /// Encode, publish and log one record on the caller's thread, now (for
+  /// programs that publish without the thread: benchmarks, replays). Only while
+  /// the thread is not running; throws std::logic_error otherwise.
+  void publish_now(const Record& record);
+
   /// Start the telemetry thread ("bd-telemetry").
   void start();
   /// Drain what is left in the ring, flush the log, join the thread. Idempotent.

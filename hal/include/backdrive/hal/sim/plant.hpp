@@ -29,7 +29,7 @@
 
 #include "backdrive/hal/sim/environment.hpp"
 #include "backdrive/hal/sim/integrator.hpp"
-#include "backdrive/hal/sim/model_terms.hpp"
+#include "backdrive/robots/model_terms.hpp"
 #include "backdrive/robots/model.hpp"
 #include "backdrive/types.hpp"
 
@@ -191,8 +191,8 @@ class Plant {
   /// Handle position (forward kinematics) and velocity J(q)·q̇, world frame.
   TaskState<kTaskDim> handle() const noexcept {
     TaskState<kTaskDim> x;
-    if constexpr (HasModelKinematics<M>) {
-      const auto k = ModelTerms<M>::kinematics(model_, state_.position);
+    if constexpr (robots::HasModelKinematics<M>) {
+      const auto k = robots::ModelTerms<M>::kinematics(model_, state_.position);
       x.position = k.position;
       x.velocity = k.jacobian * state_.velocity;
     } else {
@@ -310,8 +310,8 @@ class Plant {
       t.jacobian = d.jacobian;
       t.position = d.position;
       (void)kinematics;
-    } else if constexpr (HasModelTerms<M>) {
-      const auto d = ModelTerms<M>::compute(model_, q, qd);
+    } else if constexpr (robots::HasModelTerms<M>) {
+      const auto d = robots::ModelTerms<M>::compute(model_, q, qd);
       t.mass = d.mass_matrix;
       t.coriolis = d.coriolis;
       t.gravity = d.gravity;

@@ -1,7 +1,9 @@
 #pragma once
-// Combined dynamics terms for the plant's RK4 stages.
+// Combined model terms: B(q), C(q,q̇)·q̇, g(q), J(q) and the handle position
+// from one pose. Core (robots/), so that the plant, the benchmarks and any
+// stage that needs several terms at one q share it.
 //
-// Each RK4 stage needs B(q), C(q,q̇)·q̇, g(q) and, when a force acts, J(q) and
+// Each of the plant's RK4 stages needs B(q), C(q,q̇)·q̇, g(q) and, when a force acts, J(q) and
 // the handle position. Called one by one, the concept's functions of the
 // five-bar each redo the pose (loop closure, a dozen sin/cos) and the four
 // links' point kinematics. ModelTerms<M>::compute(m, q, qd) does that work
@@ -10,9 +12,9 @@
 // a model's own ADL `dynamics_terms(m, q, qd)` (ProvidesDynamicsTerms, see
 // plant.hpp), else a ModelTerms<M> specialization, else the concept's functions.
 //
-// Specializations here: robots::FiveBar (MIT-MANUS) and robots::ManusVertical.
-// This header is included by plant.hpp, so every translation unit sees the
-// same choice (no ODR trouble).
+// Specializations here: FiveBar (MIT-MANUS) and ManusVertical.
+// This header is included by robots.hpp and hal/sim/plant.hpp, so every
+// translation unit sees the same choice (no ODR trouble).
 
 #include "backdrive/robots/five_bar.hpp"
 #include "backdrive/robots/manus_vertical.hpp"
@@ -21,7 +23,7 @@
 
 #include <cmath>
 
-namespace backdrive::hal::sim {
+namespace backdrive::robots {
 
 template <int Dof, int TaskDim>
 struct DynamicsTerms {
@@ -54,12 +56,12 @@ concept HasModelKinematics = requires(const M& m, const Vector<M::kDof>& q) {
 };
 
 template <>
-struct ModelTerms<robots::FiveBar> {
-  /// The sums of robots::mass_matrix, coriolis_matrix·q̇ and gravity over the
+struct ModelTerms<FiveBar> {
+  /// The sums of mass_matrix, coriolis_matrix·q̇ and gravity over the
   /// four links (000 eq. 2), from one pose and one point-kinematics pass per link.
-  static DynamicsTerms<2, 2> compute(const robots::FiveBar& m, const Vector2& q, const Vector2& qd) noexcept {
-    if (m.loop == robots::FiveBarLoop::kParallelogram) return parallelogram(m, q, qd);
-    namespace fb = robots::five_bar_detail;
+  static DynamicsTerms<2, 2> compute(const FiveBar& m, const Vector2& q, const Vector2& qd) noexcept {
+    if (m.loop == FiveBarLoop::kParallelogram) return parallelogram(m, q, qd);
+    namespace fb = five_bar_detail;
     const fb::Pose p = fb::pose(m, q);
     const Matrix2 a_dot = fb::dphi_dq_dot(m, p, qd);
     const bool has_gravity = !m.gravity_world.isZero(0.0);
@@ -67,7 +69,7 @@ struct ModelTerms<robots::FiveBar> {
     Matrix2 c = Matrix2::Zero();
     Vector2 g = Vector2::Zero();
     for (int link = 0; link < 4; ++link) {
-      const robots::PlanarBody& bd = fb::body(m, link);
+      const PlanarBody& bd = fb::body(m, link);
       // jp and jpsi do not depend on q̇: the same as mass_matrix's (q̇ = 0) pass
       const fb::PointKinematics k = fb::point_kinematics(m, p, link, bd.com, qd, a_dot);
       accumulate(bd, k.jp, k.jpsi, k.jp_dot, k.jpsi_dot, m.gravity_world, has_gravity, b, c, g);
@@ -77,8 +79,8 @@ struct ModelTerms<robots::FiveBar> {
   }
 
   /// forward_kinematics and jacobian from one pose.
-  static HandleKinematics<2, 2> kinematics(const robots::FiveBar& m, const Vector2& q) noexcept {
-    namespace fb = robots::five_bar_detail;
+  static HandleKinematics<2, 2> kinematics(const FiveBar& m, const Vector2& q) noexcept {
+    namespace fb = five_bar_detail;
     const fb::Pose p = fb::pose(m, q);
     const fb::PointKinematics h = fb::point_kinematics(m, p, 2, m.handle, Vector2::Zero(), Matrix2::Zero());
     return {h.position, h.jp};
@@ -87,7 +89,7 @@ struct ModelTerms<robots::FiveBar> {
  private:
   using RowVector2 = Eigen::Matrix<double, 1, 2>;
 
-  static void accumulate(const robots::PlanarBody& bd, const Matrix2& jp, const RowVector2& jpsi,
+  static void accumulate(const PlanarBody& bd, const Matrix2& jp, const RowVector2& jpsi,
                          const Matrix2& jp_dot, const RowVector2& jpsi_dot, const Vector2& gravity_world,
                          bool has_gravity, Matrix2& b, Matrix2& c, Vector2& g) noexcept {
     b.noalias() += bd.mass * jp.transpose() * jp;
@@ -111,7 +113,7 @@ struct ModelTerms<robots::FiveBar> {
   /// The parallelogram (MIT-MANUS): every link turns with θ₀ or θ₁ (φ = (θ₁, θ₀),
   /// ∂φ/∂q constant, so its time derivative is zero), so one sin/cos pair per
   /// actuated joint serves all the point kinematics of five_bar_detail.
-  static DynamicsTerms<2, 2> parallelogram(const robots::FiveBar& m, const Vector2& q, const Vector2& qd) noexcept {
+  static DynamicsTerms<2, 2> parallelogram(const FiveBar& m, const Vector2& q, const Vector2& qd) noexcept {
     const Vector2 theta = q + m.proximal_offset;
     const double cs[2] = {std::cos(theta[0]), std::cos(theta[1])};
     const double sn[2] = {std::sin(theta[0]), std::sin(theta[1])};
@@ -132,7 +134,7 @@ struct ModelTerms<robots::FiveBar> {
       const bool distal = link >= 2;
       const int i = link < 2 ? link : (link == 4 ? 0 : link - 2);
       const int angle = distal ? 1 - i : i;  // which θ the link turns with
-      const Vector2& local = link == 4 ? m.handle : robots::five_bar_detail::body(m, link).com;
+      const Vector2& local = link == 4 ? m.handle : five_bar_detail::body(m, link).com;
       RowVector2 jpsi = RowVector2::Zero();
       jpsi[angle] = 1.0;
       Matrix2 jo = Matrix2::Zero();
@@ -152,7 +154,7 @@ struct ModelTerms<robots::FiveBar> {
       }
       const double psid = qd[angle];
       const Matrix2 jp_dot = jo_dot - r * (psid * jpsi);
-      accumulate(robots::five_bar_detail::body(m, link), jp, jpsi, jp_dot, zero_row, m.gravity_world, has_gravity, b,
+      accumulate(five_bar_detail::body(m, link), jp, jpsi, jp_dot, zero_row, m.gravity_world, has_gravity, b,
                  c, g);
     }
     return finish(b, c, g, qd, jp_h, pos_h);
@@ -160,11 +162,11 @@ struct ModelTerms<robots::FiveBar> {
 };
 
 template <>
-struct ModelTerms<robots::ManusVertical> {
-  static DynamicsTerms<3, 3> compute(const robots::ManusVertical& m, const Vector3& q, const Vector3& qd) noexcept {
+struct ModelTerms<ManusVertical> {
+  static DynamicsTerms<3, 3> compute(const ManusVertical& m, const Vector3& q, const Vector3& qd) noexcept {
     const Vector2 qp = q.head<2>(), qdp = qd.head<2>();
     const Vector1 qz = q.tail<1>(), qdz = qd.tail<1>();
-    const DynamicsTerms<2, 2> p = ModelTerms<robots::FiveBar>::compute(m.planar, qp, qdp);
+    const DynamicsTerms<2, 2> p = ModelTerms<FiveBar>::compute(m.planar, qp, qdp);
     DynamicsTerms<3, 3> t;
     t.mass_matrix.setZero();
     t.mass_matrix.topLeftCorner<2, 2>() = p.mass_matrix;
@@ -177,9 +179,9 @@ struct ModelTerms<robots::ManusVertical> {
     t.position << p.position, forward_kinematics(m.vertical, qz)(0);
     return t;
   }
-  static HandleKinematics<3, 3> kinematics(const robots::ManusVertical& m, const Vector3& q) noexcept {
+  static HandleKinematics<3, 3> kinematics(const ManusVertical& m, const Vector3& q) noexcept {
     const Vector1 qz = q.tail<1>();
-    const HandleKinematics<2, 2> p = ModelTerms<robots::FiveBar>::kinematics(m.planar, q.head<2>());
+    const HandleKinematics<2, 2> p = ModelTerms<FiveBar>::kinematics(m.planar, q.head<2>());
     HandleKinematics<3, 3> k;
     k.position << p.position, forward_kinematics(m.vertical, qz)(0);
     k.jacobian.topLeftCorner<2, 2>() = p.jacobian;
@@ -188,4 +190,4 @@ struct ModelTerms<robots::ManusVertical> {
   }
 };
 
-}  // namespace backdrive::hal::sim
+}  // namespace backdrive::robots
