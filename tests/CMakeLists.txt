@@ -30,9 +30,15 @@ foreach(label unit sim vm perf)
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
     target_link_libraries(${name} PRIVATE backdrive_test_common GTest::gtest_main)
+    # Suites that read machine-wide state another test's run would change
+    # (the PM QoS request of a real-time loop) run alone.
+    set(_serial FALSE)
+    if(name STREQUAL "test_realtime_pm_qos")
+      set(_serial TRUE)
+    endif()
     gtest_discover_tests(${name}
       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-      PROPERTIES LABELS ${label}
+      PROPERTIES LABELS ${label} RUN_SERIAL ${_serial}
       DISCOVERY_TIMEOUT 60)
     if(label STREQUAL "unit")
       add_dependencies(backdrive_unit_tests ${name})

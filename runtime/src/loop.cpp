@@ -87,11 +87,13 @@ LoopOptions load_loop_options(const std::filesystem::path& yaml_file, LoopOption
   o.stats_period_s = loop.number_or("stats_period_s", o.stats_period_s, -kAny, kAny);
   if (loop.has("realtime")) {
     const config::YamlSection rt = loop.section("realtime");
-    rt.allow_only({"enable", "priority", "cpu", "lock_memory"});
+    rt.allow_only({"enable", "priority", "cpu", "lock_memory", "cpu_dma_latency_us"});
     o.realtime.enable = rt.boolean_or("enable", o.realtime.enable);
     o.realtime.priority = static_cast<int>(rt.integer_or("priority", o.realtime.priority, -1000000, 1000000));
     o.realtime.cpu = static_cast<int>(rt.integer_or("cpu", o.realtime.cpu, -1000000, 1000000));
     o.realtime.lock_memory = rt.boolean_or("lock_memory", o.realtime.lock_memory);
+    o.realtime.cpu_dma_latency_us =
+        static_cast<int>(rt.integer_or("cpu_dma_latency_us", o.realtime.cpu_dma_latency_us, -1, 1000000));
   }
   o.validate(file);
   return o;

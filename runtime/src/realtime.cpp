@@ -10,7 +10,9 @@
 
 #include <pthread.h>
 #include <sched.h>
+#include <fcntl.h>
 #include <sys/mman.h>
+#include <unistd.h>
 #include <time.h>
 
 namespace backdrive::runtime {
@@ -51,6 +53,26 @@ bool lock_process_memory(std::string* why) {
   if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) return true;
   if (why != nullptr) *why = std::strerror(errno);
   return false;
+}
+
+CpuLatencyHold::CpuLatencyHold(int microseconds) noexcept {
+  if (microseconds < 0) return;
+  const int fd = ::open("/dev/cpu_dma_latency", O_WRONLY | O_CLOEXEC);
+  if (fd < 0) {
+    why_ = std::string("/dev/cpu_dma_latency: ") + std::strerror(errno);
+    return;
+  }
+  const std::int32_t value = microseconds;
+  if (::write(fd, &value, sizeof value) != static_cast<ssize_t>(sizeof value)) {
+    why_ = std::string("/dev/cpu_dma_latency: ") + std::strerror(errno);
+    ::close(fd);
+    return;
+  }
+  fd_ = fd;
+}
+
+CpuLatencyHold::~CpuLatencyHold() {
+  if (fd_ >= 0) ::close(fd_);
 }
 
 namespace {

@@ -202,7 +202,7 @@ struct Publisher::Impl {
           while (lcm_handle_timeout(lcm, 0) > 0) {
           }
         }
-        timespec ts{0, 200'000};  // 0.2 ms: idle poll, the ring is 8 s deep at 1 kHz
+        timespec ts{0, 2'000'000};  // 2 ms: idle poll (the ring is 8 s deep at 1 kHz); fewer wake-ups beside the RT thread
         nanosleep(&ts, nullptr);
       }
     }

@@ -263,6 +263,13 @@ class ControlLoop {
       if (!report.memory_locked) report.problems += "mlockall: " + why;
     }
     rt_locked_ = report.memory_locked;
+    // Held until run() returns (the loop thread is joined first).
+    const CpuLatencyHold cpu_latency(request.enable ? request.cpu_dma_latency_us : -1);
+    if (cpu_latency.held()) {
+      report.cpu_dma_latency_us = request.cpu_dma_latency_us;
+    } else if (request.enable && request.cpu_dma_latency_us >= 0) {
+      report.problems += std::string(report.problems.empty() ? "" : "; ") + cpu_latency.why();
+    }
     const std::int64_t wall0 = monotonic_ns();
     block_stop_signals();  // the ticking threads inherit a mask without SIGINT/SIGTERM
     std::uint64_t thread = 0;

@@ -23,6 +23,10 @@ struct RealtimeRequest {
   int priority = 80;         // SCHED_FIFO priority 1..99
   int cpu = -1;              // CPU to pin to; -1: the last CPU the process may use; -2: no pinning
   bool lock_memory = true;   // mlockall(MCL_CURRENT | MCL_FUTURE)
+  // PM QoS: hold /dev/cpu_dma_latency at this many µs for the run, so idle
+  // CPUs stay out of deep C-states (and a VM's vCPUs poll instead of halting);
+  // what cyclictest does by default (it writes 0). -1: leave it alone.
+  int cpu_dma_latency_us = 0;
 };
 
 struct RealtimeReport {
@@ -32,6 +36,7 @@ struct RealtimeReport {
   bool affinity = false;     // the thread is pinned
   int cpu = -1;
   bool memory_locked = false;
+  int cpu_dma_latency_us = -1;  // the PM QoS value held for the run; -1: none
   std::string problems;      // what was refused, "" when all was granted
   /// One line for stderr when something was refused ("" otherwise).
   std::string warning_line() const;
@@ -39,6 +44,24 @@ struct RealtimeReport {
 
 /// mlockall(MCL_CURRENT | MCL_FUTURE); false (errno text in *why) when refused.
 bool lock_process_memory(std::string* why);
+
+/// Holds a PM QoS CPU latency request (/dev/cpu_dma_latency) while it lives;
+/// the kernel drops the request when the file is closed. Not held (held()
+/// false, why() says so) when the file cannot be opened or written, e.g.
+/// without root: it is 0600.
+class CpuLatencyHold {
+ public:
+  explicit CpuLatencyHold(int microseconds) noexcept;
+  ~CpuLatencyHold();
+  CpuLatencyHold(const CpuLatencyHold&) = delete;
+  CpuLatencyHold& operator=(const CpuLatencyHold&) = delete;
+  bool held() const noexcept { return fd_ >= 0; }
+  const std::string& why() const noexcept { return why_; }
+
+ private:
+  int fd_ = -1;
+  std::string why_;
+};
 
 /// Start `fn(arg)` on a new thread named `name` (at most 15 characters) with the
 /// requested scheduling; falls back to default scheduling (and says so in the
