@@ -226,6 +226,48 @@ TEST(Manus, ParallelogramAndGeneralLoopAgree) {
   }
 }
 
+// The parallelogram's closed forms (five_bar_detail::parallelogram_terms) equal
+// the general link sums for any parallelogram: centres of mass off the link
+// axes, in-plane gravity, a base away from the origin, joint offsets, rotors.
+TEST(Manus, ClosedFormsEqualTheLinkSumsForAnyParallelogram) {
+  FiveBar m = manus();
+  m.proximal[0].com = Vector2(0.13, 0.021);
+  m.proximal[1].com = Vector2(-0.04, -0.013);
+  m.distal[0].com = Vector2(0.21, -0.017);
+  m.distal[1].com = Vector2(0.19, 0.031);
+  m.distal[1].mass += 0.4;
+  m.proximal[1].inertia_com += 0.01;
+  m.gravity_world = Vector2(1.2, -3.4);
+  m.base = {Vector2(0.01, -0.02), Vector2(0.01, -0.02)};
+  m.proximal_offset = Vector2(0.05, -0.1);
+  m.rotor_inertia = Vector2(0.003, 0.005);
+  const FiveBar g = [&] {
+    FiveBar a = m;
+    a.loop = FiveBarLoop::kGeneral;
+    a.assembly = manus_as_general().assembly;
+    return a;
+  }();
+  const Vector2 qd(0.7, -1.3);
+  int n = 0;
+  for (const Vector2& x : workspace_grid(manus(), 7)) {
+    const auto ik = inverse_kinematics(m, x + m.base[0]);
+    if (!ik.ok) continue;
+    const Vector2 q = ik.q;
+    ++n;
+    EXPECT_LT((mass_matrix(m, q) - five_bar_detail::mass_matrix_by_links(m, q)).norm(), 1e-12);
+    EXPECT_LT((coriolis_matrix(m, q, qd) - five_bar_detail::coriolis_matrix_by_links(m, q, qd)).norm(), 1e-12);
+    EXPECT_LT((coriolis(m, q, qd) - five_bar_detail::coriolis_matrix_by_links(m, q, qd) * qd).norm(), 1e-12);
+    EXPECT_LT((gravity(m, q) - five_bar_detail::gravity_by_links(m, q)).norm(), 1e-12);
+    EXPECT_GT(gravity(m, q).norm(), 0.1);
+    EXPECT_LT((forward_kinematics(m, q) - forward_kinematics(g, q)).norm(), 1e-12);
+    EXPECT_LT((jacobian(m, q) - jacobian(g, q)).norm(), 1e-12);
+    EXPECT_LT((jacobian_dot(m, q, qd) - jacobian_dot(g, q, qd)).norm(), 1e-11);
+    EXPECT_LT((mass_matrix(m, q) - mass_matrix(g, q)).norm(), 1e-11);
+    EXPECT_LT((gravity(m, q) - gravity(g, q)).norm(), 1e-11);
+  }
+  EXPECT_GT(n, 20);
+}
+
 TEST(Manus, ElbowStraightIsReportedSingularAndStaysFinite) {
   const FiveBar m = manus();
   for (const Vector2& q : {Vector2(2.0, 2.0), Vector2(2.0, 2.0 - std::numbers::pi)}) {

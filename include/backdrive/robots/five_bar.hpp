@@ -215,25 +215,181 @@ inline double sigma_min(const Matrix2& j) noexcept {
   return smax > 0.0 ? det / smax : 0.0;
 }
 
+/// The coaxial parallelogram (MIT-MANUS) in closed form. Every link turns with
+/// θ₁ or θ₂ (proximal i with θ_i, distal i with φ_i = θ_(3−i)), so with
+/// δ = θ₂ − θ₁, e_i = e(θ_i), R_i = R(θ_i), a_i the proximal lengths, c the
+/// centres of mass in their link frames and h the handle in the forearm frame:
+///   H = B₁ + a₁e₁ + R₂h,          J = [a₁e₁⊥, (R₂h)⊥],   J̇ = [−a₁θ̇₁e₁, −θ̇₂R₂h]
+///   B = [[b₁₁, b₁₂(δ)], [b₁₂(δ), b₂₂]]    (000 eq. 2, summed over the four links)
+///     b₁₁ = I_r1 + I_o(prox 1) + m_d1 a₁² + I_o(dist 2),  b₂₂ = I_r2 + I_o(prox 2) + m_d2 a₂² + I_o(dist 1)
+///     b₁₂ = A cos δ + S sin δ,  A = m_d1 a₁ c_d1,x + m_d2 a₂ c_d2,x,  S = m_d2 a₂ c_d2,y − m_d1 a₁ c_d1,y
+///   C = [[0, b₁₂′θ̇₂], [−b₁₂′θ̇₁, 0]] (the Christoffel form; Ḃ − 2C is skew),
+///     b₁₂′ = db₁₂/dδ = S cos δ − A sin δ,   C·q̇ = (b₁₂′θ̇₂², −b₁₂′θ̇₁²)
+///   g = −(g_w·(R₁M₁)⊥, g_w·(R₂M₂)⊥),  M₁ = m_p1 c_p1 + m_d1 (a₁, 0) + m_d2 c_d2,
+///                                       M₂ = m_p2 c_p2 + m_d2 (a₂, 0) + m_d1 c_d1
+/// (indices 1, 2 here are the code's 0, 1). Equal to the general link sums
+/// to rounding (tests/unit/test_robot_five_bar.cpp).
+struct ParallelogramTerms {
+  Vector2 position = Vector2::Zero();
+  Matrix2 jacobian = Matrix2::Zero();
+  Matrix2 mass_matrix = Matrix2::Zero();
+  double b12_prime = 0.0;            // db₁₂/dδ
+  Vector2 gravity = Vector2::Zero();  // g(q)
+};
+
+/// b₁₁, b₂₂, A and S of the closed forms (constants of the model).
+struct ParallelogramInertia {
+  double b11, b22, big_a, big_s;
+};
+inline ParallelogramInertia parallelogram_inertia(const FiveBar& m) noexcept {
+  const PlanarBody& d0 = m.distal[0];
+  const PlanarBody& d1 = m.distal[1];
+  const double a0 = m.proximal_length[0], a1 = m.proximal_length[1];
+  return {m.rotor_inertia[0] + m.proximal[0].inertia_origin() + d0.mass * a0 * a0 + d1.inertia_origin(),
+          m.rotor_inertia[1] + m.proximal[1].inertia_origin() + d1.mass * a1 * a1 + d0.inertia_origin(),
+          d0.mass * a0 * d0.com.x() + d1.mass * a1 * d1.com.x(), d1.mass * a1 * d1.com.y() - d0.mass * a0 * d0.com.y()};
+}
+/// B from cos δ, sin δ.
+inline Matrix2 parallelogram_mass(const ParallelogramInertia& k, double cd, double sd) noexcept {
+  const double b12 = k.big_a * cd + k.big_s * sd;
+  Matrix2 b;
+  b << k.b11, b12, b12, k.b22;
+  return b;
+}
+/// g from the joints' cos and sin (zero without in-plane gravity).
+inline Vector2 parallelogram_gravity(const FiveBar& m, double c1, double s1, double c2, double s2) noexcept {
+  if (m.gravity_world.isZero(0.0)) return Vector2::Zero();
+  const PlanarBody& d0 = m.distal[0];
+  const PlanarBody& d1 = m.distal[1];
+  const Vector2 m1 = m.proximal[0].mass * m.proximal[0].com + Vector2(d0.mass * m.proximal_length[0], 0.0) +
+                     d1.mass * d1.com;
+  const Vector2 m2 = m.proximal[1].mass * m.proximal[1].com + Vector2(d1.mass * m.proximal_length[1], 0.0) +
+                     d0.mass * d0.com;
+  // (R_i M_i)⊥ = (−(s M_x + c M_y), c M_x − s M_y)
+  const Vector2 r1(-(s1 * m1.x() + c1 * m1.y()), c1 * m1.x() - s1 * m1.y());
+  const Vector2 r2(-(s2 * m2.x() + c2 * m2.y()), c2 * m2.x() - s2 * m2.y());
+  return {-m.gravity_world.dot(r1), -m.gravity_world.dot(r2)};
+}
+
+/// Every term at q from one sin/cos pair per joint.
+inline ParallelogramTerms parallelogram_terms(const FiveBar& m, const Vector2& q) noexcept {
+  const Vector2 theta = q + m.proximal_offset;
+  const double c1 = std::cos(theta[0]), s1 = std::sin(theta[0]);
+  const double c2 = std::cos(theta[1]), s2 = std::sin(theta[1]);
+  const double a0 = m.proximal_length[0];
+  ParallelogramTerms t;
+  const Vector2 rh(c2 * m.handle.x() - s2 * m.handle.y(), s2 * m.handle.x() + c2 * m.handle.y());  // R₂h
+  t.position = m.base[0] + a0 * Vector2(c1, s1) + rh;
+  t.jacobian << -a0 * s1, -rh.y(), a0 * c1, rh.x();
+  // cos δ, sin δ from the two angles' (no third trigonometric call)
+  const double cd = c2 * c1 + s2 * s1, sd = s2 * c1 - c2 * s1;
+  const ParallelogramInertia k = parallelogram_inertia(m);
+  t.mass_matrix = parallelogram_mass(k, cd, sd);
+  t.b12_prime = k.big_s * cd - k.big_a * sd;
+  t.gravity = parallelogram_gravity(m, c1, s1, c2, s2);
+  return t;
+}
+
+/// db₁₂/dδ at q.
+inline double parallelogram_b12_prime(const FiveBar& m, const Vector2& q) noexcept {
+  const double delta = q[1] + m.proximal_offset[1] - q[0] - m.proximal_offset[0];
+  const ParallelogramInertia k = parallelogram_inertia(m);
+  return k.big_s * std::cos(delta) - k.big_a * std::sin(delta);
+}
+
+/// Handle position and Jacobian only.
+inline void parallelogram_kinematics(const FiveBar& m, const Vector2& q, Vector2* position, Matrix2* jacobian) noexcept {
+  const Vector2 theta = q + m.proximal_offset;
+  const double c1 = std::cos(theta[0]), s1 = std::sin(theta[0]);
+  const double c2 = std::cos(theta[1]), s2 = std::sin(theta[1]);
+  const double a0 = m.proximal_length[0];
+  const Vector2 rh(c2 * m.handle.x() - s2 * m.handle.y(), s2 * m.handle.x() + c2 * m.handle.y());
+  if (position != nullptr) *position = m.base[0] + a0 * Vector2(c1, s1) + rh;
+  if (jacobian != nullptr) *jacobian << -a0 * s1, -rh.y(), a0 * c1, rh.x();
+}
+
 }  // namespace five_bar_detail
 
 inline Vector2 forward_kinematics(const FiveBar& m, const Vector2& q) noexcept {
+  if (m.loop == FiveBarLoop::kParallelogram) {
+    Vector2 x;
+    five_bar_detail::parallelogram_kinematics(m, q, &x, nullptr);
+    return x;
+  }
   const auto p = five_bar_detail::pose(m, q);
   return p.elbow[0] + planar::rotate(p.phi[0], m.handle);
 }
 
 inline Matrix2 jacobian(const FiveBar& m, const Vector2& q) noexcept {
+  if (m.loop == FiveBarLoop::kParallelogram) {
+    Matrix2 j;
+    five_bar_detail::parallelogram_kinematics(m, q, nullptr, &j);
+    return j;
+  }
   const auto p = five_bar_detail::pose(m, q);
   return five_bar_detail::point_kinematics(m, p, 2, m.handle, Vector2::Zero(), Matrix2::Zero()).jp;
 }
 
 inline Matrix2 jacobian_dot(const FiveBar& m, const Vector2& q, const Vector2& qd) noexcept {
+  if (m.loop == FiveBarLoop::kParallelogram) {
+    const Vector2 theta = q + m.proximal_offset;
+    const Vector2 rh = planar::rotate(theta[1], m.handle);
+    Matrix2 jd;
+    jd.col(0) = -m.proximal_length[0] * qd[0] * planar::unit(theta[0]);
+    jd.col(1) = -qd[1] * rh;
+    return jd;
+  }
   const auto p = five_bar_detail::pose(m, q);
   const Matrix2 a_dot = five_bar_detail::dphi_dq_dot(m, p, qd);
   return five_bar_detail::point_kinematics(m, p, 2, m.handle, qd, a_dot).jp_dot;
 }
 
+/// The general link sums of B, C (any loop; the parallelogram's closed forms
+/// above are checked against them).
+namespace five_bar_detail {
+inline Matrix2 mass_matrix_by_links(const FiveBar& m, const Vector2& q) noexcept;
+inline Matrix2 coriolis_matrix_by_links(const FiveBar& m, const Vector2& q, const Vector2& qd) noexcept;
+inline Vector2 gravity_by_links(const FiveBar& m, const Vector2& q) noexcept;
+}  // namespace five_bar_detail
+
 inline Matrix2 mass_matrix(const FiveBar& m, const Vector2& q) noexcept {
+  if (m.loop == FiveBarLoop::kParallelogram) {
+    const double delta = q[1] + m.proximal_offset[1] - q[0] - m.proximal_offset[0];
+    return five_bar_detail::parallelogram_mass(five_bar_detail::parallelogram_inertia(m), std::cos(delta),
+                                               std::sin(delta));
+  }
+  return five_bar_detail::mass_matrix_by_links(m, q);
+}
+
+inline Matrix2 coriolis_matrix(const FiveBar& m, const Vector2& q, const Vector2& qd) noexcept {
+  if (m.loop == FiveBarLoop::kParallelogram) {
+    const double bp = five_bar_detail::parallelogram_b12_prime(m, q);
+    Matrix2 c;
+    c << 0.0, bp * qd[1], -bp * qd[0], 0.0;
+    return c;
+  }
+  return five_bar_detail::coriolis_matrix_by_links(m, q, qd);
+}
+
+inline Vector2 coriolis(const FiveBar& m, const Vector2& q, const Vector2& qd) noexcept {
+  if (m.loop == FiveBarLoop::kParallelogram) {
+    const double bp = five_bar_detail::parallelogram_b12_prime(m, q);
+    return {bp * qd[1] * qd[1], -bp * qd[0] * qd[0]};
+  }
+  return five_bar_detail::coriolis_matrix_by_links(m, q, qd) * qd;
+}
+
+inline Vector2 gravity(const FiveBar& m, const Vector2& q) noexcept {
+  if (m.loop == FiveBarLoop::kParallelogram) {
+    if (m.gravity_world.isZero(0.0)) return Vector2::Zero();
+    const Vector2 theta = q + m.proximal_offset;
+    return five_bar_detail::parallelogram_gravity(m, std::cos(theta[0]), std::sin(theta[0]), std::cos(theta[1]),
+                                                  std::sin(theta[1]));
+  }
+  return five_bar_detail::gravity_by_links(m, q);
+}
+
+inline Matrix2 five_bar_detail::mass_matrix_by_links(const FiveBar& m, const Vector2& q) noexcept {
   const auto p = five_bar_detail::pose(m, q);
   Matrix2 b = m.rotor_inertia.asDiagonal();
   for (int link = 0; link < 4; ++link) {
@@ -246,7 +402,8 @@ inline Matrix2 mass_matrix(const FiveBar& m, const Vector2& q) noexcept {
   return b;
 }
 
-inline Matrix2 coriolis_matrix(const FiveBar& m, const Vector2& q, const Vector2& qd) noexcept {
+inline Matrix2 five_bar_detail::coriolis_matrix_by_links(const FiveBar& m, const Vector2& q,
+                                                         const Vector2& qd) noexcept {
   const auto p = five_bar_detail::pose(m, q);
   const Matrix2 a_dot = five_bar_detail::dphi_dq_dot(m, p, qd);
   Matrix2 c = Matrix2::Zero();
@@ -259,11 +416,7 @@ inline Matrix2 coriolis_matrix(const FiveBar& m, const Vector2& q, const Vector2
   return c;
 }
 
-inline Vector2 coriolis(const FiveBar& m, const Vector2& q, const Vector2& qd) noexcept {
-  return coriolis_matrix(m, q, qd) * qd;
-}
-
-inline Vector2 gravity(const FiveBar& m, const Vector2& q) noexcept {
+inline Vector2 five_bar_detail::gravity_by_links(const FiveBar& m, const Vector2& q) noexcept {
   Vector2 g = Vector2::Zero();
   if (m.gravity_world.isZero(0.0)) return g;
   const auto p = five_bar_detail::pose(m, q);
@@ -294,6 +447,12 @@ inline Vector2 friction(const FiveBar& m, const Vector2& q, const Vector2& qd) n
 }
 
 inline SingularityInfo singularity(const FiveBar& m, const Vector2& q) noexcept {
+  if (m.loop == FiveBarLoop::kParallelogram) {  // always closed; only the first kind
+    SingularityInfo s;
+    s.measure = five_bar_detail::sigma_min(jacobian(m, q));
+    s.singular = !(s.measure >= m.singular_sigma_min);
+    return s;
+  }
   const auto p = five_bar_detail::pose(m, q);
   const Matrix2 j =
       five_bar_detail::point_kinematics(m, p, 2, m.handle, Vector2::Zero(), Matrix2::Zero()).jp;
@@ -335,6 +494,15 @@ inline IkResult<2> inverse_kinematics(const FiveBar& m, const Vector2& x) noexce
     // The FK assembly branch must reproduce x from these angles.
     const double scale = m.proximal_length.sum() + m.distal_length.sum();
     ok = (forward_kinematics(m, r.q) - x).norm() <= 1e-9 * scale;
+  }
+  if (m.loop == FiveBarLoop::kParallelogram) {
+    // J = [(P₁ − B₁)⊥, (H − P₁)⊥] from the construction itself (no trigonometry):
+    // a₁e₁ = P₁ − B₁ and R₂h = H − P₁ when the handle is reached.
+    Matrix2 j;
+    j.col(0) = perp(p1.point - m.base[0]);
+    j.col(1) = perp(x - p1.point);
+    r.ok = ok && five_bar_detail::sigma_min(j) >= m.singular_sigma_min;
+    return r;
   }
   r.ok = ok && !singularity(m, r.q).singular;
   return r;

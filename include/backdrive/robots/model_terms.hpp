@@ -80,6 +80,11 @@ struct ModelTerms<FiveBar> {
 
   /// forward_kinematics and jacobian from one pose.
   static HandleKinematics<2, 2> kinematics(const FiveBar& m, const Vector2& q) noexcept {
+    if (m.loop == FiveBarLoop::kParallelogram) {
+      HandleKinematics<2, 2> k;
+      five_bar_detail::parallelogram_kinematics(m, q, &k.position, &k.jacobian);
+      return k;
+    }
     namespace fb = five_bar_detail;
     const fb::Pose p = fb::pose(m, q);
     const fb::PointKinematics h = fb::point_kinematics(m, p, 2, m.handle, Vector2::Zero(), Matrix2::Zero());
@@ -110,54 +115,17 @@ struct ModelTerms<FiveBar> {
     return t;
   }
 
-  /// The parallelogram (MIT-MANUS): every link turns with θ₀ or θ₁ (φ = (θ₁, θ₀),
-  /// ∂φ/∂q constant, so its time derivative is zero), so one sin/cos pair per
-  /// actuated joint serves all the point kinematics of five_bar_detail.
+  /// The parallelogram (MIT-MANUS): five_bar_detail::parallelogram_terms, the
+  /// closed forms of every term from one sin/cos pair per joint.
   static DynamicsTerms<2, 2> parallelogram(const FiveBar& m, const Vector2& q, const Vector2& qd) noexcept {
-    const Vector2 theta = q + m.proximal_offset;
-    const double cs[2] = {std::cos(theta[0]), std::cos(theta[1])};
-    const double sn[2] = {std::sin(theta[0]), std::sin(theta[1])};
-    const Vector2 u[2] = {Vector2(cs[0], sn[0]), Vector2(cs[1], sn[1])};
-    const Vector2 elbow[2] = {m.base[0] + m.proximal_length[0] * u[0], m.base[1] + m.proximal_length[1] * u[1]};
-    auto rot = [&](int k, const Vector2& v) { return Vector2(cs[k] * v.x() - sn[k] * v.y(), sn[k] * v.x() + cs[k] * v.y()); };
-    auto perp = [](const Vector2& v) { return Vector2(-v.y(), v.x()); };
-    const bool has_gravity = !m.gravity_world.isZero(0.0);
-    Matrix2 b = m.rotor_inertia.asDiagonal();
-    Matrix2 c = Matrix2::Zero();
-    Vector2 g = Vector2::Zero();
-    const RowVector2 zero_row = RowVector2::Zero();
-    Matrix2 jp_h = Matrix2::Zero();
-    Vector2 pos_h = Vector2::Zero();
-    // link 0, 1: proximal i about B_i with angle θ_i; link 2, 3: distal i about P_i
-    // with angle φ_i = θ_(1−i), ∂φ_i/∂q = e_(1−i)ᵀ.
-    for (int link = 0; link < 5; ++link) {  // link 4: the handle point on distal 0
-      const bool distal = link >= 2;
-      const int i = link < 2 ? link : (link == 4 ? 0 : link - 2);
-      const int angle = distal ? 1 - i : i;  // which θ the link turns with
-      const Vector2& local = link == 4 ? m.handle : five_bar_detail::body(m, link).com;
-      RowVector2 jpsi = RowVector2::Zero();
-      jpsi[angle] = 1.0;
-      Matrix2 jo = Matrix2::Zero();
-      Matrix2 jo_dot = Matrix2::Zero();
-      Vector2 origin = m.base[static_cast<std::size_t>(i)];
-      if (distal) {
-        origin = elbow[i];
-        jo.col(i) = m.proximal_length[i] * perp(u[i]);
-        jo_dot.col(i) = -m.proximal_length[i] * qd[i] * u[i];
-      }
-      const Vector2 r = rot(angle, local);
-      const Matrix2 jp = jo + perp(r) * jpsi;
-      if (link == 4) {
-        jp_h = jp;
-        pos_h = origin + r;
-        break;
-      }
-      const double psid = qd[angle];
-      const Matrix2 jp_dot = jo_dot - r * (psid * jpsi);
-      accumulate(five_bar_detail::body(m, link), jp, jpsi, jp_dot, zero_row, m.gravity_world, has_gravity, b,
-                 c, g);
-    }
-    return finish(b, c, g, qd, jp_h, pos_h);
+    const five_bar_detail::ParallelogramTerms p = five_bar_detail::parallelogram_terms(m, q);
+    DynamicsTerms<2, 2> t;
+    t.mass_matrix = p.mass_matrix;
+    t.coriolis << p.b12_prime * qd[1] * qd[1], -p.b12_prime * qd[0] * qd[0];
+    t.gravity = p.gravity;
+    t.jacobian = p.jacobian;
+    t.position = p.position;
+    return t;
   }
 };
 

@@ -34,6 +34,7 @@
 #include "backdrive/types.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <concepts>
@@ -366,7 +367,11 @@ class Plant {
     const VecQ rhs = tau + tau_env + stop - s * tm.coriolis - fric - s * params_.gravity_scale * tm.gravity;
     Deriv d;
     d.qd = qd;
-    d.qdd = (s * tm.mass).ldlt().solve(rhs);
+    if constexpr (kDof <= 4) {
+      d.qdd.noalias() = (s * tm.mass).inverse() * rhs;  // closed-form inverse of the small SPD B
+    } else {
+      d.qdd = (s * tm.mass).ldlt().solve(rhs);
+    }
     d.p_motor = tau.dot(qd);
     d.p_env = tau_env.dot(qd);
     d.p_fric = fric.dot(qd) + p_stop_loss;
