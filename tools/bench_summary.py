@@ -3,7 +3,7 @@
 
   backdrive-bench --benchmark_format=json > bench.json
   tools/memory_soak.sh > memory.json            # optional: the resident-memory row
-  tools/bench_summary.py bench.json [--memory memory.json] [--strict] [--json]
+  tools/bench_summary.py bench.json [--memory memory.json] [--kdl] [--strict] [--json]
 
 Prints each target with the measured value and measured/target (or
 target/measured for "at least" targets), so a ratio above 1 is a miss.
@@ -56,6 +56,7 @@ def main():
     ap.add_argument("--memory", help="JSON line of tools/memory_soak.sh")
     ap.add_argument("--strict", action="store_true", help="exit 1 when a target is missed")
     ap.add_argument("--json", action="store_true", help="print the rows as JSON instead of a table")
+    ap.add_argument("--kdl", action="store_true", help="also print the side-by-side table with orocos-kdl")
     a = ap.parse_args()
     ctx, runs, errors = load(a.bench_json)
     rows, problems = [], []
@@ -158,6 +159,15 @@ def main():
             ratio = "—" if r["ratio"] is None else f"{r['ratio']:.2f}"
             met = "n/a" if r["met"] is None else ("yes" if r["met"] else "**no**")
             print(f"| {r['what']} | {r['benchmark']} | {sign} {r['target']:.4g} {r['unit']} | {meas} | {ratio} | {met} |")
+        if a.kdl:
+            print()
+            print("| robot | function | backdrive | orocos-kdl | KDL / backdrive |")
+            print("| --- | --- | --- | --- | --- |")
+            for robot in ("manus", "vertical", "motus", "manus_vertical"):
+                for fn in ("forward_kinematics", "jacobian", "mass_matrix", "coriolis", "gravity", "all"):
+                    m, k = runs.get(f"model/{robot}/{fn}"), runs.get(f"kdl/{robot}/{fn}")
+                    if m and k:
+                        print(f"| {robot} | {fn} | {time_ns(m):.3g} ns | {time_ns(k):.4g} ns | {time_ns(k) / time_ns(m):.0f} |")
         for p in problems:
             print(f"problem: {p}", file=sys.stderr)
     if problems:

@@ -4,14 +4,16 @@
 # Back to back on this machine, with the same priority, CPU and period (1 kHz):
 #   1. cyclictest (Debian rt-tests): -m -t1 -i1000 -p P -a N -h, for S seconds;
 #   2. backdrive-run --duration S --json (the simulated MIT-MANUS demo, telemetry
-#      on memq://, so nothing leaves the machine), pinned to the same CPU.
+#      on memq://, so nothing leaves the machine), pinned to the same CPU, with
+#      the stall threshold lifted so that a stall of the VM does not end it early.
 # Prints both wake-up latency distributions (p50, p99, p99.9, max, µs) and
 # backdrive/cyclictest for each. Goal: p50 and p99.9 within 1.2x, max within 1.5x.
-# --no-realtime: both as ordinary (SCHED_OTHER) processes, no memory locking.
+# --no-realtime: both as ordinary (SCHED_OTHER) processes, not pinned, no memory
+# locking, no PM QoS request (cyclictest --laptop).
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 duration=60 cpu=1 prio=80 rt=1 json=0 run="$here/build/bin/backdrive-run"
-usage() { sed -n '2,11p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --duration) duration=$2; shift 2 ;;
@@ -38,8 +40,11 @@ if [ "$rt" = 1 ]; then
   cyclictest -m -t1 -i1000 -l "$loops" -q -p "$prio" -a "$cpu" -h 20000 >"$tmp/cyclictest.txt" 2>"$tmp/cyclictest.err" ||
     { cat "$tmp/cyclictest.err" >&2; echo "jitter.sh: cyclictest failed (SCHED_FIFO needs root or CAP_SYS_NICE; try --no-realtime)" >&2; exit 1; }
 else
-  taskset -c "$cpu" cyclictest -t1 -i1000 -l "$loops" -q -h 20000 >"$tmp/cyclictest.txt" 2>"$tmp/cyclictest.err" ||
-    { cat "$tmp/cyclictest.err" >&2; exit 1; }
+  # ordinary processes, neither pinned (pinning the whole of backdrive-run would
+  # put its telemetry thread on the loop's CPU); --laptop: cyclictest does not
+  # hold /dev/cpu_dma_latency either (backdrive-run holds it only in real time)
+  cyclictest --laptop -t1 -i1000 -l "$loops" -q -h 20000 >"$tmp/cyclictest.txt" 2>"$tmp/cyclictest.err" ||
+    { rc=$?; cat "$tmp/cyclictest.err" >&2; echo "jitter.sh: cyclictest exited with status $rc" >&2; exit 1; }
 fi
 
 # 2. backdrive-run on the same CPU and priority.
@@ -52,17 +57,17 @@ line = f"  realtime: {{enable: {'true' if rt == '1' else 'false'}, priority: {pr
 text, n = re.subn(r"^  realtime: \{.*\}$", line, text, flags=re.M)
 if n != 1:
     sys.exit("jitter.sh: robots/manus.yaml has no one-line loop.realtime entry to set")
+# A stall of the machine (>= 10 slots) is a safe stop for a robot, and would end
+# the measurement early: the jitter run lifts the stall threshold (and says so).
+text, n = re.subn(r"^(    max_missed_ticks:) *[0-9]+", r"\1 100000", text, flags=re.M)
+if n != 1:
+    sys.exit("jitter.sh: robots/manus.yaml has no controller.safety.max_missed_ticks entry to lift")
 open(dst, "w").write(text.replace("urdf: ", "urdf: " + src.rsplit("/", 1)[0] + "/", 1))
 PY
 extra=()
 [ "$rt" = 1 ] || extra=(--no-realtime)
-if [ "$rt" = 1 ]; then
-  "$run" --config "$cfg" --duration "$duration" --lcm-url memq:// --json "${extra[@]}" >"$tmp/run.txt" 2>"$tmp/run.err" ||
-    { cat "$tmp/run.err" >&2; exit 1; }
-else
-  taskset -c "$cpu" "$run" --config "$cfg" --duration "$duration" --lcm-url memq:// --json "${extra[@]}" >"$tmp/run.txt" 2>"$tmp/run.err" ||
-    { cat "$tmp/run.err" >&2; exit 1; }
-fi
+"$run" --config "$cfg" --duration "$duration" --lcm-url memq:// --json ${extra[@]+"${extra[@]}"} >"$tmp/run.txt" 2>"$tmp/run.err" ||
+  { rc=$?; cat "$tmp/run.err" >&2; echo "jitter.sh: backdrive-run exited with status $rc" >&2; exit 1; }
 
 python3 - "$tmp/cyclictest.txt" "$tmp/run.txt" "$json" "$rt" "$duration" "$cpu" "$prio" <<'PY'
 import json, sys
@@ -100,8 +105,8 @@ out = {"realtime": rt == "1", "duration_s": float(duration), "cpu": int(cpu), "p
 if as_json == "1":
     print(json.dumps(out))
 else:
-    mode = f"SCHED_FIFO {prio}" if rt == "1" else "SCHED_OTHER"
-    print(f"wake-up latency, {duration} s at 1 kHz on CPU {cpu}, {mode} (µs)")
+    mode = f"SCHED_FIFO {prio} on CPU {cpu}" if rt == "1" else "SCHED_OTHER, not pinned"
+    print(f"wake-up latency, {duration} s at 1 kHz, {mode} (µs)")
     print(f"{'':14}{'p50':>9}{'p99':>9}{'p99.9':>9}{'max':>9}")
     for name, d in (("cyclictest", cyc), ("backdrive-run", bd)):
         print(f"{name:14}" + "".join(f"{d[k]:9.1f}" for k in ("p50", "p99", "p999", "max")))

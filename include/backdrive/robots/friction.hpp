@@ -46,7 +46,8 @@ struct JointFriction {
 
   /// Friction force/torque opposing the motion at (q, q̇).
   double force(double q, double qd) const noexcept {
-    return coulomb_at(q) * std::tanh(qd / smoothing_velocity) + viscous * qd;
+    const double c = coulomb_at(q);
+    return (c != 0.0 ? c * std::tanh(qd / smoothing_velocity) : 0.0) + viscous * qd;  // no tanh for none
   }
 };
 
