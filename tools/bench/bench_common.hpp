@@ -67,11 +67,30 @@ Samples<M> make_samples(const M& m, std::size_t n, unsigned seed = 1) {
   return s;
 }
 
+/// The lifecycle half of a benchmark's device (configure, activate, deactivate).
+template <int Dof, int Task>
+class BenchDeviceBase : public hal::Device<Dof, Task> {
+ public:
+  hal::Status configure() override { return hal::Status::kOk; }
+  hal::Status activate() override {
+    active_ = true;
+    return hal::Status::kOk;
+  }
+  hal::Status deactivate() override {
+    active_ = false;
+    return hal::Status::kOk;
+  }
+  bool active() const noexcept override { return active_; }
+
+ private:
+  bool active_ = false;
+};
+
 /// A device that replays one period (1 s at 1 kHz) of a smooth motion about a
 /// reachable configuration, with a sinusoidal handle force of a few newtons.
 /// read() copies the next sample; write() keeps the command.
 template <RobotModel M>
-class ReplayDevice final : public hal::Device<M::kDof, M::kTaskDim> {
+class ReplayDevice final : public BenchDeviceBase<M::kDof, M::kTaskDim> {
  public:
   using MeasurementT = hal::Measurement<M::kDof, M::kTaskDim>;
   using CommandT = hal::Command<M::kDof>;
@@ -96,16 +115,6 @@ class ReplayDevice final : public hal::Device<M::kDof, M::kTaskDim> {
       s.device_time_ns = static_cast<std::int64_t>(k) * 1'000'000;
     }
   }
-  hal::Status configure() override { return hal::Status::kOk; }
-  hal::Status activate() override {
-    active_ = true;
-    return hal::Status::kOk;
-  }
-  hal::Status deactivate() override {
-    active_ = false;
-    return hal::Status::kOk;
-  }
-  bool active() const noexcept override { return active_; }
   hal::Status read(MeasurementT& m) noexcept override {
     m = table_[next_];
     next_ = next_ + 1 == kSamples ? 0 : next_ + 1;
@@ -121,7 +130,6 @@ class ReplayDevice final : public hal::Device<M::kDof, M::kTaskDim> {
   std::vector<MeasurementT> table_;
   std::size_t next_ = 0;
   CommandT last_{};
-  bool active_ = false;
 };
 
 }  // namespace backdrive::bench

@@ -61,24 +61,20 @@ void register_laws(const RobotEntry& robot, const M& m) {
       continue;  // the robot file does not configure this law
     }
     const std::string pre = std::string("law/") + robot.name + "/" + law;
-    benchmark::RegisterBenchmark(pre.c_str(), [=](benchmark::State& st) {
-      auto c = controllers::make_law(law, file.controller, m);
-      c->reset(inputs->in[0]);
-      std::size_t i = 0;
-      for (auto _ : st) {
-        benchmark::DoNotOptimize(c->update(inputs->in[i]));
-        i = i + 1 == n ? 0 : i + 1;
-      }
-    })->Unit(benchmark::kNanosecond);
-    benchmark::RegisterBenchmark((pre + "+passivity").c_str(), [=](benchmark::State& st) {
-      auto c = controllers::make_controller(law, file.controller, m, 1);
-      c->reset(inputs->in[0]);
-      std::size_t i = 0;
-      for (auto _ : st) {
-        benchmark::DoNotOptimize(c->update(inputs->in[i]));
-        i = i + 1 == n ? 0 : i + 1;
-      }
-    })->Unit(benchmark::kNanosecond);
+    // one update per iteration of the law `make()` builds, over the replayed inputs
+    auto reg = [&](const std::string& name, auto make) {
+      benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& st) {
+        auto c = make();
+        c->reset(inputs->in[0]);
+        std::size_t i = 0;
+        for (auto _ : st) {
+          benchmark::DoNotOptimize(c->update(inputs->in[i]));
+          i = i + 1 == n ? 0 : i + 1;
+        }
+      })->Unit(benchmark::kNanosecond);
+    };
+    reg(pre, [=] { return controllers::make_law(law, file.controller, m); });
+    reg(pre + "+passivity", [=] { return controllers::make_controller(law, file.controller, m, 1); });
   }
 
   benchmark::RegisterBenchmark((std::string("safety/") + robot.name + "/supervisor").c_str(), [=](benchmark::State& st) {

@@ -80,18 +80,8 @@ Vector2 friction(const Point&, const Vector2&, const Vector2&) { return Vector2:
 double potential_energy(const Point&, const Vector2&) { return 0.0; }
 SingularityInfo singularity(const Point&, const Vector2&) { return {}; }
 
-class NullDevice final : public hal::Device<2, 2> {
+class NullDevice final : public backdrive::bench::BenchDeviceBase<2, 2> {
  public:
-  hal::Status configure() override { return hal::Status::kOk; }
-  hal::Status activate() override {
-    active_ = true;
-    return hal::Status::kOk;
-  }
-  hal::Status deactivate() override {
-    active_ = false;
-    return hal::Status::kOk;
-  }
-  bool active() const noexcept override { return active_; }
   hal::Status read(MeasurementT& m) noexcept override {
     q_ += Vector2(1e-6, -1e-6);
     m.joint_position = q_;
@@ -100,7 +90,6 @@ class NullDevice final : public hal::Device<2, 2> {
   hal::Status write(const CommandT&) noexcept override { return hal::Status::kOk; }
 
  private:
-  bool active_ = false;
   Vector2 q_ = Vector2::Zero();
 };
 
