@@ -3,14 +3,17 @@
 // from one pose. Core (robots/), so that the plant, the benchmarks and any
 // stage that needs several terms at one q share it.
 //
-// Each of the plant's RK4 stages needs B(q), C(q,q̇)·q̇, g(q) and, when a force acts, J(q) and
-// the handle position. Called one by one, the concept's functions of the
-// five-bar each redo the pose (loop closure, a dozen sin/cos) and the four
-// links' point kinematics. ModelTerms<M>::compute(m, q, qd) does that work
-// once and returns the same quantities (tests/sim/test_sim_robots.cpp checks
-// them against the concept's functions to 1e-12). The plant uses, in order:
-// a model's own ADL `dynamics_terms(m, q, qd)` (ProvidesDynamicsTerms, see
-// plant.hpp), else a ModelTerms<M> specialization, else the concept's functions.
+// Each of the plant's RK4 stages needs B(q), C(q,q̇)·q̇, g(q) and, when a force
+// acts, J(q) and the handle position. Called one by one, the concept's
+// functions would each redo the pose: for the general five-bar the loop
+// closure and the four links' point kinematics, for the parallelogram the two
+// joints' sin/cos. ModelTerms<M>::compute(m, q, qd) does that work once and
+// returns the same quantities (tests/sim/test_sim_robots.cpp checks them
+// against the concept's functions to 1e-12; for the parallelogram both use
+// five_bar_detail::parallelogram_terms, which tests/unit/test_robot_five_bar.cpp
+// checks against the general link sums). The plant uses, in order: a model's
+// own ADL `dynamics_terms(m, q, qd)` (ProvidesDynamicsTerms, see plant.hpp),
+// else a ModelTerms<M> specialization, else the concept's functions.
 //
 // Specializations here: FiveBar (MIT-MANUS) and ManusVertical.
 // This header is included by robots.hpp and hal/sim/plant.hpp, so every
