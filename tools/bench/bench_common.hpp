@@ -32,6 +32,15 @@ inline constexpr RobotEntry kVertical{"vertical", "vertical.yaml"};
 inline constexpr RobotEntry kMotus{"motus", "motus.yaml"};
 inline constexpr RobotEntry kManusVertical{"manus_vertical", "manus_vertical.yaml"};
 
+/// Calls f(entry, model) for each of the four robots, their models loaded from the robot files.
+template <class F>
+void for_each_robot(F&& f) {
+  f(kManus, robots::load_five_bar(robot_yaml(kManus.file)));
+  f(kVertical, robots::load_screw_module(robot_yaml(kVertical.file)));
+  f(kMotus, robots::load_cartesian_belt(robot_yaml(kMotus.file)));
+  f(kManusVertical, robots::load_manus_vertical(robot_yaml(kManusVertical.file)));
+}
+
 /// Workspace box of a model (every model has one).
 template <RobotModel M>
 Vector<M::kTaskDim> workspace_centre(const M& m) {

@@ -21,6 +21,14 @@
 namespace backdrive::bench {
 namespace {
 
+/// Fails the benchmark with `why` and the names of `faults`.
+void fail_with_faults(benchmark::State& st, const char* why, std::uint32_t faults) {
+  char names[128];
+  format_fault_names(faults, names, sizeof names);
+  const std::string msg = std::string(why) + ": " + names;
+  st.SkipWithError(msg.c_str());
+}
+
 template <RobotModel M>
 struct Inputs {
   std::vector<ControlInput<M::kDof, M::kTaskDim>> in;
@@ -98,12 +106,7 @@ void register_laws(const RobotEntry& robot, const M& m) {
       ++timing.slot;
       i = i + 1 == n ? 0 : i + 1;
     }
-    if (refused > 0 || faults != kFaultNone) {
-      char names[128];
-      format_fault_names(faults, names, sizeof names);
-      const std::string msg = std::string("the safety stage stopped the replayed motion: ") + names;
-      st.SkipWithError(msg.c_str());
-    }
+    if (refused > 0 || faults != kFaultNone) fail_with_faults(st, "the safety stage stopped the replayed motion", faults);
   })->Unit(benchmark::kNanosecond);
 
   benchmark::RegisterBenchmark((std::string("tick/") + robot.name + "/full").c_str(), [=](benchmark::State& st) {
@@ -134,19 +137,13 @@ void register_laws(const RobotEntry& robot, const M& m) {
     }
     st.counters["dropped"] = static_cast<double>(sink.dropped());
     if (not_run > 0 || faults != kFaultNone) {
-      char names[128];
-      format_fault_names(faults, names, sizeof names);
-      const std::string msg = std::string("a replayed tick stopped the law (the benchmark would time a stopped tick): ") + names;
-      st.SkipWithError(msg.c_str());
+      fail_with_faults(st, "a replayed tick stopped the law (the benchmark would time a stopped tick)", faults);
     }
   })->Unit(benchmark::kNanosecond);
 }
 
 const Registrar laws([] {
-  register_laws(kManus, robots::load_five_bar(robot_yaml(kManus.file)));
-  register_laws(kVertical, robots::load_screw_module(robot_yaml(kVertical.file)));
-  register_laws(kMotus, robots::load_cartesian_belt(robot_yaml(kMotus.file)));
-  register_laws(kManusVertical, robots::load_manus_vertical(robot_yaml(kManusVertical.file)));
+  for_each_robot([](const RobotEntry& robot, const auto& model) { register_laws(robot, model); });
 });
 
 }  // namespace

@@ -91,10 +91,7 @@ void register_model(const RobotEntry& robot, const M& m) {
 }
 
 const Registrar models([] {
-  register_model(kManus, robots::load_five_bar(robot_yaml(kManus.file)));
-  register_model(kVertical, robots::load_screw_module(robot_yaml(kVertical.file)));
-  register_model(kMotus, robots::load_cartesian_belt(robot_yaml(kMotus.file)));
-  register_model(kManusVertical, robots::load_manus_vertical(robot_yaml(kManusVertical.file)));
+  for_each_robot([](const RobotEntry& robot, const auto& model) { register_model(robot, model); });
 });
 
 }  // namespace

@@ -38,10 +38,7 @@ void register_plant(const RobotEntry& robot, const M& m) {
 }
 
 const Registrar plants([] {
-  register_plant(kManus, robots::load_five_bar(robot_yaml(kManus.file)));
-  register_plant(kVertical, robots::load_screw_module(robot_yaml(kVertical.file)));
-  register_plant(kMotus, robots::load_cartesian_belt(robot_yaml(kMotus.file)));
-  register_plant(kManusVertical, robots::load_manus_vertical(robot_yaml(kManusVertical.file)));
+  for_each_robot([](const RobotEntry& robot, const auto& model) { register_plant(robot, model); });
 });
 
 }  // namespace

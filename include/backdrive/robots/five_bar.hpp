@@ -271,16 +271,22 @@ inline Vector2 parallelogram_gravity(const FiveBar& m, double c1, double s1, dou
   return {-m.gravity_world.dot(r1), -m.gravity_world.dot(r2)};
 }
 
+/// H and J from the joints' cos and sin (H = B₁ + a₁e₁ + R₂h, J = [a₁e₁⊥, (R₂h)⊥]).
+inline void parallelogram_handle(const FiveBar& m, double c1, double s1, double c2, double s2, Vector2* position,
+                                 Matrix2* jacobian) noexcept {
+  const double a0 = m.proximal_length[0];
+  const Vector2 rh(c2 * m.handle.x() - s2 * m.handle.y(), s2 * m.handle.x() + c2 * m.handle.y());  // R₂h
+  if (position != nullptr) *position = m.base[0] + a0 * Vector2(c1, s1) + rh;
+  if (jacobian != nullptr) *jacobian << -a0 * s1, -rh.y(), a0 * c1, rh.x();
+}
+
 /// Every term at q from one sin/cos pair per joint.
 inline ParallelogramTerms parallelogram_terms(const FiveBar& m, const Vector2& q) noexcept {
   const Vector2 theta = q + m.proximal_offset;
   const double c1 = std::cos(theta[0]), s1 = std::sin(theta[0]);
   const double c2 = std::cos(theta[1]), s2 = std::sin(theta[1]);
-  const double a0 = m.proximal_length[0];
   ParallelogramTerms t;
-  const Vector2 rh(c2 * m.handle.x() - s2 * m.handle.y(), s2 * m.handle.x() + c2 * m.handle.y());  // R₂h
-  t.position = m.base[0] + a0 * Vector2(c1, s1) + rh;
-  t.jacobian << -a0 * s1, -rh.y(), a0 * c1, rh.x();
+  parallelogram_handle(m, c1, s1, c2, s2, &t.position, &t.jacobian);
   // cos δ, sin δ from the two angles' (no third trigonometric call)
   const double cd = c2 * c1 + s2 * s1, sd = s2 * c1 - c2 * s1;
   const ParallelogramInertia k = parallelogram_inertia(m);
@@ -302,10 +308,7 @@ inline void parallelogram_kinematics(const FiveBar& m, const Vector2& q, Vector2
   const Vector2 theta = q + m.proximal_offset;
   const double c1 = std::cos(theta[0]), s1 = std::sin(theta[0]);
   const double c2 = std::cos(theta[1]), s2 = std::sin(theta[1]);
-  const double a0 = m.proximal_length[0];
-  const Vector2 rh(c2 * m.handle.x() - s2 * m.handle.y(), s2 * m.handle.x() + c2 * m.handle.y());
-  if (position != nullptr) *position = m.base[0] + a0 * Vector2(c1, s1) + rh;
-  if (jacobian != nullptr) *jacobian << -a0 * s1, -rh.y(), a0 * c1, rh.x();
+  parallelogram_handle(m, c1, s1, c2, s2, position, jacobian);
 }
 
 }  // namespace five_bar_detail
