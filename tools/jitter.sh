@@ -5,7 +5,8 @@
 #   1. cyclictest (Debian rt-tests): -m -t1 -i1000 -p P -a N -h, for S seconds;
 #   2. backdrive-run --duration S --json (the simulated MIT-MANUS demo, telemetry
 #      on memq://, so nothing leaves the machine), pinned to the same CPU, with
-#      the stall threshold lifted so that a stall of the VM does not end it early.
+#      the stall threshold lifted so that a stall of the VM does not end it early,
+#      holding the PM QoS request at 0 µs as cyclictest does.
 # Prints both wake-up latency distributions (p50, p99, p99.9, max, µs) and
 # backdrive/cyclictest for each. Goal: p50 and p99.9 within 1.2x, max within 1.5x.
 # --no-realtime: both as ordinary (SCHED_OTHER) processes, not pinned, no memory
@@ -13,7 +14,7 @@
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 duration=60 cpu=1 prio=80 rt=1 json=0 run="$here/build/bin/backdrive-run"
-usage() { sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --duration) duration=$2; shift 2 ;;
@@ -42,7 +43,7 @@ if [ "$rt" = 1 ]; then
 else
   # ordinary processes, neither pinned (pinning the whole of backdrive-run would
   # put its telemetry thread on the loop's CPU); --laptop: cyclictest does not
-  # hold /dev/cpu_dma_latency either (backdrive-run holds it only in real time)
+  # hold /dev/cpu_dma_latency either (backdrive-run holds it here only in real time)
   cyclictest --laptop -t1 -i1000 -l "$loops" -q -h 20000 >"$tmp/cyclictest.txt" 2>"$tmp/cyclictest.err" ||
     { rc=$?; cat "$tmp/cyclictest.err" >&2; echo "jitter.sh: cyclictest exited with status $rc" >&2; exit 1; }
 fi
@@ -53,7 +54,9 @@ python3 - "$here/robots/manus.yaml" "$cfg" "$cpu" "$prio" "$rt" <<'PY'
 import re, sys
 src, dst, cpu, prio, rt = sys.argv[1:]
 text = open(src).read()
-line = f"  realtime: {{enable: {'true' if rt == '1' else 'false'}, priority: {prio}, cpu: {cpu}, lock_memory: {'true' if rt == '1' else 'false'}}}"
+# in real time the loop holds the PM QoS request as cyclictest does (0 µs)
+line = (f"  realtime: {{enable: {'true' if rt == '1' else 'false'}, priority: {prio}, cpu: {cpu}, "
+        f"lock_memory: {'true' if rt == '1' else 'false'}, cpu_dma_latency_us: {0 if rt == '1' else -1}}}")
 text, n = re.subn(r"^  realtime: \{.*\}$", line, text, flags=re.M)
 if n != 1:
     sys.exit("jitter.sh: robots/manus.yaml has no one-line loop.realtime entry to set")
@@ -101,7 +104,8 @@ met = {k: ratio[k] is not None and ratio[k] <= v for k, v in goal.items()}
 out = {"realtime": rt == "1", "duration_s": float(duration), "cpu": int(cpu), "priority": int(prio),
        "cyclictest_us": cyc, "backdrive_us": bd, "ratio": ratio, "goal": goal, "met": met,
        "backdrive_missed_ticks": run.get("missed_ticks"), "backdrive_exit": run.get("exit_reason"),
-       "backdrive_sched_fifo": run.get("realtime", {}).get("sched_fifo")}
+       "backdrive_sched_fifo": run.get("realtime", {}).get("sched_fifo"),
+       "backdrive_cpu_dma_latency_us": run.get("realtime", {}).get("cpu_dma_latency_us")}
 if as_json == "1":
     print(json.dumps(out))
 else:

@@ -24,9 +24,11 @@ struct RealtimeRequest {
   int cpu = -1;              // CPU to pin to; -1: the last CPU the process may use; -2: no pinning
   bool lock_memory = true;   // mlockall(MCL_CURRENT | MCL_FUTURE)
   // PM QoS: hold /dev/cpu_dma_latency at this many µs for the run, so idle
-  // CPUs stay out of deep C-states (and a VM's vCPUs poll instead of halting);
-  // what cyclictest does by default (it writes 0). -1: leave it alone.
-  int cpu_dma_latency_us = 0;
+  // CPUs stay out of deep C-states (what cyclictest does by default: it writes
+  // 0). -1 (the default): leave it alone. Opt in on a dedicated real-time PC:
+  // on a VM with haltpoll idle, 0 makes every idle vCPU poll, and on this
+  // development VM that brought 0.5 s stalls under load (docs/performance.md).
+  int cpu_dma_latency_us = -1;
 };
 
 struct RealtimeReport {
