@@ -57,9 +57,13 @@ backdrive_layer(config DEPENDS backdrive_core HEADER_LIBS yaml-cpp PRIVATE_LIBS 
 backdrive_layer(controllers DEPENDS backdrive_config)
 backdrive_layer(hal DEPENDS backdrive_config)
 backdrive_layer(identification DEPENDS backdrive_core HEADER_LIBS Ceres::ceres)
-backdrive_layer(telemetry DEPENDS backdrive_config PRIVATE_LIBS PkgConfig::LCM
-                PRIVATE_INCLUDES ${BACKDRIVE_LCMTYPES_INCLUDE_DIR})
+# telemetry's public lcm_messages.hpp includes the generated message types and LCM's headers.
+backdrive_layer(telemetry DEPENDS backdrive_config HEADER_LIBS PkgConfig::LCM)
+target_include_directories(backdrive_telemetry INTERFACE $<BUILD_INTERFACE:${BACKDRIVE_LCMTYPES_INCLUDE_DIR}>)
 add_dependencies(backdrive_telemetry_objects backdrive_lcmtypes)
+if(TARGET backdrive_header_check_telemetry)
+  add_dependencies(backdrive_header_check_telemetry backdrive_lcmtypes)
+endif()
 backdrive_layer(runtime DEPENDS backdrive_controllers backdrive_hal backdrive_telemetry)
 
 # --- backdrive_lib: everything compiled once (libbackdrive.so), the layers' objects.

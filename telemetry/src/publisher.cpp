@@ -1,7 +1,7 @@
 // The telemetry thread: ring -> lcmt_* messages -> LCM bus and LCM event log.
 #include "backdrive/telemetry/publisher.hpp"
 
-#include "lcm_messages.hpp"
+#include "backdrive/telemetry/lcm_messages.hpp"
 
 #include <lcm/eventlog.h>
 #include <lcm/lcm.h>
@@ -141,6 +141,26 @@ struct Publisher::Impl {
         m.fault_bits = static_cast<std::int32_t>(s.fault_bits);
         m.safe_mode = s.safe_mode;
         m.phase = s.phase;
+        m.skipped_slots = s.skipped_slots;
+        m.previous_overrun = s.previous_overrun;
+        m.consecutive_overruns = s.consecutive_overruns;
+        m.torque_scale = s.torque_scale;
+        auto& raw = m.measurement;
+        raw.read_status = s.read_status;
+        raw.device_time_ns = s.device_time_ns;
+        raw.num_joints = s.num_joints;
+        raw.num_task = s.num_task;
+        raw.num_rotation = static_cast<std::int16_t>(nt * nt);
+        assign(raw.joint_position, s.raw_joint_position, nj);
+        raw.has_joint_velocity = s.has_joint_velocity;
+        assign(raw.joint_velocity, s.raw_joint_velocity, nj);
+        assign(raw.motor_torque, s.raw_motor_torque, nj);
+        raw.has_force = s.has_force;
+        assign(raw.force_sensor, s.raw_force_sensor, nt);
+        assign(raw.rotation_world_sensor, s.raw_rotation_world_sensor, nt * nt);
+        raw.has_handle_position = s.has_handle_position;
+        assign(raw.handle_position, s.raw_handle_position, nt);
+        raw.estop_pressed = s.estop_pressed;
         send(ch_state, r.utime, m);
         break;
       }
@@ -227,6 +247,12 @@ void Publisher::publish_config(const ConfigMessage& config) {
   m.config_file = config.config_file;
   m.config_text = config.config_text;
   m.options_json = config.options_json;
+  if (config.file_names.size() != config.file_texts.size() || config.file_names.size() > 1000) {
+    throw std::invalid_argument("Publisher::publish_config: file_names and file_texts differ in length");
+  }
+  m.num_files = static_cast<std::int16_t>(config.file_names.size());
+  m.file_names = config.file_names;
+  m.file_texts = config.file_texts;
   impl_->send(impl_->ch_config, config.utime, m);
 }
 

@@ -5,14 +5,11 @@
 // itself (channel order, timestamps, BD_CONFIG, prefixes) read lcm::LogFile
 // directly; everything that only wants what the loop logged uses this.
 
-// Generated LCM code is not warning-clean under the project's flags.
+#include "backdrive/telemetry/lcm_messages.hpp"
+
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wold-style-cast"
 #pragma GCC diagnostic ignored "-Wshadow"
-#include "backdrive_lcm/lcmt_config.hpp"
-#include "backdrive_lcm/lcmt_event.hpp"
-#include "backdrive_lcm/lcmt_loop_stats.hpp"
-#include "backdrive_lcm/lcmt_robot_state.hpp"
 #include <lcm/lcm-cpp.hpp>
 #pragma GCC diagnostic pop
 

@@ -2,10 +2,11 @@
 // figures, and a SIGINT that ramps down, flushes the log and says so.
 #include "process.hpp"
 
+#include "backdrive/telemetry/lcm_messages.hpp"
+
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wold-style-cast"
 #pragma GCC diagnostic ignored "-Wshadow"
-#include "backdrive_lcm/lcmt_event.hpp"
 #include <lcm/lcm-cpp.hpp>
 #pragma GCC diagnostic pop
 

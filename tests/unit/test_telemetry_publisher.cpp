@@ -9,13 +9,11 @@
 #include "backdrive/telemetry/publisher.hpp"
 #include "backdrive/telemetry/telemetry_config.hpp"
 
+#include "backdrive/telemetry/lcm_messages.hpp"
+
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wold-style-cast"
 #pragma GCC diagnostic ignored "-Wshadow"
-#include "backdrive_lcm/lcmt_config.hpp"
-#include "backdrive_lcm/lcmt_event.hpp"
-#include "backdrive_lcm/lcmt_loop_stats.hpp"
-#include "backdrive_lcm/lcmt_robot_state.hpp"
 #include <lcm/lcm-cpp.hpp>
 #pragma GCC diagnostic pop
 

@@ -155,6 +155,11 @@ int run_robot(const M& model, Setup& s, const CliOptions& cli) {
   cm.config_file = s.config.string();
   cm.config_text = read_text(s.config);
   cm.options_json = options.dump();
+  const fs::path yaml_dir = fs::absolute(s.config).parent_path();
+  for (const fs::path& f : s.file.info.files) {
+    cm.file_names.push_back(fs::absolute(f).lexically_relative(yaml_dir).generic_string());
+    cm.file_texts.push_back(read_text(f));
+  }
   publisher.publish_config(cm);
   publisher.start();
   loop.set_telemetry(&publisher.ring());

@@ -7,12 +7,11 @@
 
 #include "backdrive/telemetry/publisher.hpp"
 
+#include "backdrive/telemetry/lcm_messages.hpp"
+
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wold-style-cast"
-#pragma GCC diagnostic ignored "-Wuseless-cast"
 #pragma GCC diagnostic ignored "-Wshadow"
-#pragma GCC diagnostic ignored "-Wcast-align"
-#include "backdrive_lcm/lcmt_robot_state.hpp"
 #include <lcm/lcm-cpp.hpp>
 #pragma GCC diagnostic pop
 

@@ -205,7 +205,19 @@ RobotInfo read_robot_info(const fs::path& yaml_file) {
   info.yaml_file = yaml_file;
   info.type = r.type;
   info.name = r.robot.word_or("name", yaml_file.stem().string());
-  if (r.type != "manus_vertical") info.urdf_file = resolve(r, "urdf");
+  if (r.type != "manus_vertical") {
+    info.urdf_file = resolve(r, "urdf");
+    info.files.push_back(info.urdf_file);
+  } else {
+    for (const char* part : {"planar", "vertical"}) {
+      const fs::path part_file = resolve(r, part);
+      if (open_robot(part_file, nullptr).type == "manus_vertical") {
+        r.robot.fail(part, "names another manus_vertical file (" + part_file.string() + "); a part is a single robot");
+      }
+      info.files.push_back(part_file);
+      for (const auto& f : read_robot_info(part_file).files) info.files.push_back(f);
+    }
+  }
   return info;
 }
 

@@ -37,6 +37,9 @@ struct RobotInfo {
   std::string type;                 // robot.type
   std::filesystem::path yaml_file;  // as given
   std::filesystem::path urdf_file;  // resolved; empty for composites
+  /// Every file loading the model reads besides this yaml, resolved: the URDF;
+  /// for a composite its part files and theirs (a log carries them: backdrive-replay rerun).
+  std::vector<std::filesystem::path> files;
 };
 
 RobotInfo read_robot_info(const std::filesystem::path& yaml_file);

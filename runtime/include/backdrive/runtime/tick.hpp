@@ -242,7 +242,7 @@ class Tick {
     rep.safe_mode = out_.safe_mode;
     rep.settled = safety_->settled();
     rep.fault_bits = out_.fault_bits;
-    if (sink_ != nullptr) publish(clock, timing);
+    if (sink_ != nullptr) publish(clock, timing, rep.read_status);
     return rep;
   }
 
@@ -268,7 +268,7 @@ class Tick {
     return rep;
   }
 
-  void publish(const TickClock& clock, const TickTiming& timing) noexcept {
+  void publish(const TickClock& clock, const TickTiming& timing, hal::Status read_status) noexcept {
     const std::uint32_t new_faults = out_.fault_bits & ~seen_faults_;
     if (new_faults != 0U) {
       seen_faults_ |= new_faults;
@@ -315,6 +315,24 @@ class Tick {
     detail::copy_into(s.support_force, out_.support_force);
     s.passivity_energy_J = out_.passivity_energy_J;
     s.added_damping = out_.added_damping;
+    s.skipped_slots = timing.skipped_slots;
+    s.previous_overrun = timing.previous_overrun;
+    s.consecutive_overruns = timing.consecutive_overruns;
+    s.torque_scale = clock.torque_scale;
+    s.read_status = static_cast<std::int8_t>(read_status);
+    s.has_joint_velocity = meas_.has_joint_velocity;
+    s.has_force = meas_.has_force;
+    s.has_handle_position = meas_.has_handle_position;
+    s.estop_pressed = meas_.estop_pressed;
+    s.device_time_ns = meas_.device_time_ns;
+    detail::copy_into(s.raw_joint_position, meas_.joint_position);
+    detail::copy_into(s.raw_joint_velocity, meas_.joint_velocity);
+    detail::copy_into(s.raw_motor_torque, meas_.motor_torque);
+    detail::copy_into(s.raw_force_sensor, meas_.force_sensor);
+    for (int i = 0; i < kTask; ++i) {
+      for (int j = 0; j < kTask; ++j) s.raw_rotation_world_sensor[i * kTask + j] = meas_.rotation_world_sensor(i, j);
+    }
+    detail::copy_into(s.raw_handle_position, meas_.handle_position);
     sink_->push(r);
   }
 

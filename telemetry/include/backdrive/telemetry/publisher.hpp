@@ -16,6 +16,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace backdrive::telemetry {
 
@@ -36,6 +37,10 @@ struct ConfigMessage {
   std::string config_file;
   std::string config_text;
   std::string options_json;
+  /// Every other file the robot file reads (robots::RobotInfo::files), relative
+  /// to its folder, and their texts: with config_text, a log rebuilds the robot.
+  std::vector<std::string> file_names;
+  std::vector<std::string> file_texts;
 };
 
 class Publisher {

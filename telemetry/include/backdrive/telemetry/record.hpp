@@ -52,6 +52,24 @@ struct StateRecord {
   double support_force[kMaxTask];
   double passivity_energy_J;
   double added_damping;
+  // What the tick was given (TickTiming, TickClock) and the raw measurement
+  // (hal::Measurement as read): enough to run the same tick again (backdrive-replay rerun).
+  std::int64_t skipped_slots;
+  bool previous_overrun;
+  std::int32_t consecutive_overruns;
+  double torque_scale;
+  std::int8_t read_status;  // hal::Status
+  bool has_joint_velocity;
+  bool has_force;
+  bool has_handle_position;
+  bool estop_pressed;
+  std::int64_t device_time_ns;
+  double raw_joint_position[kMaxJoints];
+  double raw_joint_velocity[kMaxJoints];
+  double raw_motor_torque[kMaxJoints];
+  double raw_force_sensor[kMaxTask];
+  double raw_rotation_world_sensor[kMaxTask * kMaxTask];  // row-major, num_task × num_task
+  double raw_handle_position[kMaxTask];
 };
 
 struct StatsRecord {

@@ -1,0 +1,34 @@
+#pragma once
+// The LCM message types of a backdrive log (telemetry/lcmtypes/*.lcm, generated
+// by lcm-gen into build/lcmtypes/include/backdrive_lcm/ and installed beside
+// the headers), for programs that decode a log or the bus: the publisher, the
+// log tools, the tests. The generated code uses C-style casts and shadowing,
+// so it is included here with those warnings silenced and project code keeps
+// -Werror. Needs LCM's headers (liblcm-dev): the rest of the library does not.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wold-style-cast"
+#pragma GCC diagnostic ignored "-Wuseless-cast"
+#pragma GCC diagnostic ignored "-Wshadow"
+#pragma GCC diagnostic ignored "-Wcast-align"
+#pragma GCC diagnostic ignored "-Wconversion"
+#pragma GCC diagnostic ignored "-Wsign-conversion"
+#include "backdrive_lcm/lcmt_config.hpp"
+#include "backdrive_lcm/lcmt_event.hpp"
+#include "backdrive_lcm/lcmt_loop_stats.hpp"
+#include "backdrive_lcm/lcmt_robot_state.hpp"
+#pragma GCC diagnostic pop
+
+#include <cstdint>
+#include <vector>
+
+namespace backdrive::telemetry {
+
+/// Decode one message from `data` (a log event's or a bus message's bytes).
+/// false when the bytes are not a whole `Msg` (wrong type, truncated, damaged).
+template <class Msg>
+bool decode_message(const std::vector<std::uint8_t>& data, Msg& out) {
+  if (data.empty() || data.size() > 0x7fffffffU) return false;
+  return out.decode(data.data(), 0, static_cast<int>(data.size())) == static_cast<int>(data.size());
+}
+
+}  // namespace backdrive::telemetry
