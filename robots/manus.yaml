@@ -91,6 +91,15 @@ task:                                  # the task stage (docs/runtime.md)
     order: clockwise        # P3..P9 in 45-degree steps, seen from above
     move_time_s: 1.5        # minimum-jerk movement time
     dwell_time_s: 1.0
+  excite:                   # --task excite: a multisine about the start for backdrive-sysid (docs/identification.md)
+    amplitude_m: [0.06, 0.06]   # m, well inside robot.workspace; a larger or faster one makes the 2000 N/m
+                                # simple law ask for more than the 14 N·m peak torque (torque_limit)
+    frequency_hz: [0.2, 1.5]
+    sines: 8                # per axis; x and y get interleaved frequencies
+    phases: schroeder
+    fade_s: 2.0
+    duration_s: 60
+    max_velocity: 0.5       # m/s per axis (safety.velocity_limit 1.5)
 # Interaction laws (controllers/, docs/controllers/*.md). `name` is the law
 # backdrive-run uses by default; each map holds one law's Params by field name.
 controller:

@@ -73,6 +73,14 @@ task:                                  # the task layer's reference (docs/runtim
     order: clockwise
     move_time_s: 1.5        # minimum-jerk movement time
     dwell_time_s: 1.0
+  excite:                   # --task excite: a multisine about the start for backdrive-sysid (docs/identification.md)
+    amplitude_m: [0.1, 0.1] # m, within the 550 mm square; max_velocity lowers it to about 0.065 m
+    frequency_hz: [0.2, 2.0]
+    sines: 8                # per axis; x and y get interleaved frequencies
+    phases: schroeder
+    fade_s: 2.0
+    duration_s: 60
+    max_velocity: 0.6       # m/s per axis (safety.velocity_limit 1.5)
 # Interaction laws (controllers/, docs/controllers/*.md).
 controller:
   name: simple

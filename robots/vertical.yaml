@@ -69,6 +69,17 @@ task:                                  # the task layer's reference (docs/runtim
     targets: 4              # P2 up, P3 centre height, P4 down, P5 centre height
     move_time_s: 1.2        # minimum-jerk movement time
     dwell_time_s: 1.0
+  excite:                   # --task excite: a multisine about the start for backdrive-sysid (docs/identification.md)
+    amplitude_m: [0.1]      # m: the reference stays within 0.08..0.28 of the 0..0.36 m travel
+    frequency_hz: [0.3, 3.0]
+    sines: 8
+    phases: schroeder
+    fade_s: 2.0
+    duration_s: 60
+    max_velocity: 0.8       # m/s (safety.velocity_limit 0.9 m/s); this lowers the amplitude to 0.057 m.
+                            # Run it with --controller nac: the simple law's 100 N/m spring cannot move the
+                            # screw through its friction (the handle moves faster than 5 cm/s in 0.6 % of the
+                            # samples, nac 60-70 %; docs/identification.md)
 # Interaction laws (controllers/, docs/controllers/*.md). `name` is the law
 # backdrive-run uses by default; each map holds one law's Params by field name.
 # The values are those of the reproductions (backdrive-experiments eq7/fig3/nac).

@@ -250,7 +250,7 @@ int main(int argc, char** argv) {
   app.add_option("--hal", cli.hal, "device: sim (the simulated plant of the yaml's sim: section)")->capture_default_str();
   app.add_option("--controller", cli.controller,
                  "interaction law (default: the yaml's controller.name; known: " + controllers::law_name_list() + ")");
-  app.add_option("--task", cli.task, "task layer: clock | hold (default: the yaml's task.name)");
+  app.add_option("--task", cli.task, "task layer: clock | hold | excite (default: the yaml's task.name; excite: task.excite)");
   app.add_option("--duration", cli.duration_s, "seconds of loop time; 0: until Ctrl-C")->capture_default_str();
   app.add_flag("--fast", cli.fast, "simulated time, as fast as possible, deterministic (no sleeping)");
   app.add_option("--seed", cli.seed, "seed of every random process (overrides sim.seed)");
