@@ -1,4 +1,4 @@
-// backdrive-sysid: system identification.
+// backdrive-sysid manus-tables: the MIT-MANUS inertias from paper 004's tables.
 //
 //   backdrive-sysid manus-tables [--json] [--write-yaml FILE] [--variant endpoint-mass|distal-mass]
 //                                [--start I1,I2,m_e,r_c[,m_d]] [--torque-bound N·m]
@@ -7,6 +7,8 @@
 // inertias, endpoint mass), the clock centre's distance from the motor axis and
 // which target is P2 from Tables I and III of paper 004 with Ceres; see
 // include/backdrive/identification/manus_tables.hpp and docs/identification.md.
+
+#include "sysid.hpp"
 
 #include "backdrive/identification/manus_tables.hpp"
 #include "backdrive/config/error.hpp"
@@ -156,7 +158,7 @@ void write_yaml(const std::string& file, const sysid::IdentificationResult& r, c
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int manus_tables_main(int argc, char** argv) {
   CLI::App app{"backdrive-sysid: identification of robot parameters with Ceres"};
   app.require_subcommand(1);
 
