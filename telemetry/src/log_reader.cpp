@@ -24,6 +24,7 @@ LogReader::LogReader(const std::filesystem::path& path) : path_(path) {
   if (!std::filesystem::is_regular_file(path_, ec)) throw LogError(path_.string(), "is not a regular file");
   file_ = std::fopen(path_.c_str(), "rb");
   if (file_ == nullptr) throw LogError(path_.string(), std::string("cannot be read: ") + std::strerror(errno));
+  std::setvbuf(file_, nullptr, _IOFBF, 1 << 20);  // events are small: read the file in 1 MiB blocks
   size_ = static_cast<std::int64_t>(std::filesystem::file_size(path_, ec));
   if (ec) size_ = 0;
   unsigned char head[4] = {0, 0, 0, 0};
