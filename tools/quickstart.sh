@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # backdrive quick start.
-#   tools/quickstart.sh run    install what is missing, build (release), run the demo
+#   tools/quickstart.sh run    install what is missing, build (release), run the demo, print its summary, draw out/demo.png
 #   tools/quickstart.sh test   install what is missing, build (release), run ctest
 #   tools/quickstart.sh deps   only install what is missing
 #   tools/quickstart.sh build [PRESET]   install, configure and build a preset (release|debug|asan)
@@ -17,7 +17,7 @@ PACKAGES=(
   liblcm-dev liblcm-bin liblcm-java libglib2.0-dev default-jdk-headless
   libceres-dev libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev
-  rt-tests liborocos-kdl-dev
+  rt-tests liborocos-kdl-dev gnuplot-nox
 )
 
 say() { printf '[quickstart] %s\n' "$*"; }
@@ -74,6 +74,11 @@ case "$cmd" in
     if [ -x build/bin/backdrive-run ]; then
       say "running the demo: simulated MIT-MANUS, simple impedance, simulated patient, 30 s -> out/demo.lcmlog"
       build/bin/backdrive-run --config robots/manus.yaml --duration 30 --log out/demo.lcmlog
+      say "the session:"
+      build/bin/backdrive-replay summary out/demo.lcmlog
+      say "its picture (hand path over the targets, distances, forces, torques, stiffness, loop period):"
+      build/bin/backdrive-replay plot out/demo.lcmlog -o out/demo.png
+      say "more: build/bin/backdrive-replay info|csv|play|rerun out/demo.lcmlog (docs/telemetry.md)"
     else
       say "printing the clock-task ellipsoid tables (paper 004, Tables I-IV)"
       build/bin/backdrive-ellipses --robot manus

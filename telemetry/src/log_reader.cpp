@@ -1,6 +1,7 @@
 #include "backdrive/telemetry/log_reader.hpp"
 
 #include <cerrno>
+#include <algorithm>
 #include <cstring>
 #include <system_error>
 
@@ -85,8 +86,11 @@ bool LogReader::next(LogEvent& ev) {
     const std::int64_t left = size_ - at;
     unsigned char h[kHeaderBytes];
     if (left < kHeaderBytes) {
+      // A killed run's last event: its header cut short (the magic, or a start of it, is there).
       std::fseek(file_, static_cast<long>(at), SEEK_SET);
-      const bool is_event = left >= 4 && read_exact(h, 4) && be32(h) == kMagic;
+      const std::int64_t n = std::min<std::int64_t>(left, 4);
+      const unsigned char magic[4] = {0xED, 0xA1, 0xDA, 0x01};
+      const bool is_event = read_exact(h, n) && std::memcmp(h, magic, static_cast<std::size_t>(n)) == 0;
       damage_.push_back({at, left,
                          is_event ? "truncated event: " + std::to_string(left) + " bytes of its 28-byte header"
                                   : std::to_string(left) + " bytes at the end that are not an event"});

@@ -18,7 +18,7 @@
 
 #include <filesystem>
 #include <fstream>
-#include <iterator>
+#include <sstream>
 
 namespace backdrive::telemetry {
 namespace {
@@ -57,7 +57,9 @@ fs::path write_log(const std::string& name, int n) {
 
 std::string slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
 }
 void spit(const fs::path& p, const std::string& bytes) {
   std::ofstream out(p, std::ios::binary | std::ios::trunc);
