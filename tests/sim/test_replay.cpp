@@ -349,5 +349,32 @@ TEST(Replay, HelpEverywhereAndExit2OnAMissingOrNonLcmFile) {
   fs::remove_all(dir, ec);
 }
 
+TEST(Replay, ThePythonExampleOfTheDocsReadsTheLog) {
+  // docs/telemetry.md: lcm-gen --python from the project's .lcm files, and docs/examples/read_log.py.
+  const fs::path dir = temp_dir("replay_python");
+  std::vector<std::string> gen{"/usr/bin/lcm-gen", "--python", "--ppath", dir.string()};
+  for (const auto& e : fs::directory_iterator(source_path("telemetry/lcmtypes"))) gen.push_back(e.path().string());
+  const auto g = run_process(gen);
+  ASSERT_EQ(g.status, 0) << g.err;
+  const fs::path log = fast_log(dir, "manus", "simple", 3.0);
+  const auto py = run_process({"/usr/bin/env", "PYTHONPATH=" + dir.string(), "/usr/bin/python3",
+                               source_path("docs/examples/read_log.py"), log.string()});
+  ASSERT_EQ(py.status, 0) << py.err;
+  const json j = last_json(py);
+  const DecodedLog d = read_log(log);
+  ASSERT_EQ(j["states"].get<std::size_t>(), d.states.size());
+  EXPECT_EQ(j["last_tick"].get<std::int64_t>(), d.states.back().tick);
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_EQ(j["last_tau_commanded"][static_cast<std::size_t>(i)].get<double>(), d.states.back().tau_commanded[static_cast<std::size_t>(i)]);
+    EXPECT_EQ(j["last_raw_joint_position"][static_cast<std::size_t>(i)].get<double>(),
+              d.states.back().measurement.joint_position[static_cast<std::size_t>(i)]);
+  }
+  double mean_y = 0.0;
+  for (const auto& m : d.states) mean_y += m.x[1];
+  EXPECT_NEAR(j["mean_x"][1].get<double>(), mean_y / static_cast<double>(d.states.size()), 1e-12);
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+}
+
 }  // namespace
 }  // namespace backdrive::test
