@@ -2,13 +2,7 @@
 // figures, and a SIGINT that ramps down, flushes the log and says so.
 #include "process.hpp"
 
-#include "backdrive/telemetry/lcm_messages.hpp"
-
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wold-style-cast"
-#pragma GCC diagnostic ignored "-Wshadow"
-#include <lcm/lcm-cpp.hpp>
-#pragma GCC diagnostic pop
+#include "lcm_log.hpp"  // the generated types and lcm::LogFile
 
 #include <nlohmann/json.hpp>
 

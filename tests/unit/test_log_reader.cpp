@@ -3,14 +3,9 @@
 // whole event and reports the cut with its offset; garbage in the middle is
 // reported and skipped, and the events after it are read; a file that is not
 // an LCM log, an empty file and a missing one are refused with the file's name.
-#include "backdrive/telemetry/lcm_messages.hpp"
-#include "backdrive/telemetry/log_reader.hpp"
+#include "lcm_log.hpp"  // the generated types and lcm::LogFile
 
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wold-style-cast"
-#pragma GCC diagnostic ignored "-Wshadow"
-#include <lcm/lcm-cpp.hpp>
-#pragma GCC diagnostic pop
+#include "backdrive/telemetry/log_reader.hpp"
 
 #include <gtest/gtest.h>
 

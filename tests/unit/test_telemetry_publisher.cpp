@@ -9,13 +9,7 @@
 #include "backdrive/telemetry/publisher.hpp"
 #include "backdrive/telemetry/telemetry_config.hpp"
 
-#include "backdrive/telemetry/lcm_messages.hpp"
-
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wold-style-cast"
-#pragma GCC diagnostic ignored "-Wshadow"
-#include <lcm/lcm-cpp.hpp>
-#pragma GCC diagnostic pop
+#include "lcm_log.hpp"  // the generated types and lcm::LogFile
 
 #include <gtest/gtest.h>
 
