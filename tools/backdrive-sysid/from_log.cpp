@@ -381,7 +381,7 @@ int from_log_main(int argc, char** argv) {
     return rc == 0 ? 0 : backdrive::kExitBadInput;
   }
 
-  try {
+  {  // errors: main.cpp
     if (!(cli.fit.prefilter_hz >= cli.fit.cutoff_hz)) {
       throw backdrive::ConfigError("(command line)", "--prefilter", "must be at least --cutoff");
     }
@@ -403,14 +403,5 @@ int from_log_main(int argc, char** argv) {
       throw backdrive::ConfigError(yaml.string(), "robot.five_bar.loop", "the manus model needs the parallelogram");
     }
     return identify<backdrive::robots::FiveBar, 2, 2>(cli, five_bar, yaml.string());
-  } catch (const backdrive::telemetry::LogError& e) {
-    std::cerr << "backdrive-sysid: " << e.what() << '\n';
-    return backdrive::kExitBadInput;
-  } catch (const backdrive::ConfigError& e) {
-    std::cerr << "backdrive-sysid: " << e.what() << '\n';
-    return backdrive::kExitBadInput;
-  } catch (const std::exception& e) {
-    std::cerr << "backdrive-sysid: " << e.what() << '\n';
-    return 1;
   }
 }

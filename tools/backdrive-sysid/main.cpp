@@ -12,9 +12,26 @@
 
 #include "sysid.hpp"
 
+#include "backdrive/config/error.hpp"
+#include "backdrive/telemetry/log_reader.hpp"
+
+#include <iostream>
 #include <string>
 
 int main(int argc, char** argv) {
-  if (argc > 1 && std::string(argv[1]) == "manus-tables") return manus_tables_main(argc, argv);
-  return from_log_main(argc, argv);
+  // Bad input of either part (a config, a log that is missing or not an LCM
+  // log) is exit 2 with the message; anything else that fails is exit 1.
+  try {
+    if (argc > 1 && std::string(argv[1]) == "manus-tables") return manus_tables_main(argc, argv);
+    return from_log_main(argc, argv);
+  } catch (const backdrive::telemetry::LogError& e) {
+    std::cerr << "backdrive-sysid: " << e.what() << '\n';
+    return backdrive::kExitBadInput;
+  } catch (const backdrive::ConfigError& e) {
+    std::cerr << "backdrive-sysid: " << e.what() << '\n';
+    return backdrive::kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "backdrive-sysid: " << e.what() << '\n';
+    return 1;
+  }
 }

@@ -187,7 +187,7 @@ int manus_tables_main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
 
-  try {
+  {  // errors: main.cpp
     sysid::IdentificationOptions opt;
     opt.variant = variant == "distal-mass" ? sysid::Variant::kDistalMass : sysid::Variant::kEndpointMass;
     opt.tau_bound = tau_bound;
@@ -254,11 +254,5 @@ int manus_tables_main(int argc, char** argv) {
       return 1;
     }
     return 0;
-  } catch (const backdrive::ConfigError& e) {
-    std::cerr << "backdrive-sysid: " << e.what() << '\n';
-    return backdrive::kExitBadInput;
-  } catch (const std::exception& e) {
-    std::cerr << "backdrive-sysid: " << e.what() << '\n';
-    return 1;
   }
 }
