@@ -8,8 +8,24 @@
 #include "backdrive/types.hpp"
 
 #include <cstdint>
+#include <limits>
 
 namespace backdrive {
+
+/// The point-to-point move a task presents, for laws that shape their force
+/// around it (the back-wall channel, 000 eq. 8-10, builds its slot frame from
+/// it). The task's reference (x₀, ẋ₀) is then the move's minimum-jerk profile:
+/// the channel renders it as the back wall.
+template <int TaskDim>
+struct MoveGuidance {
+  bool active = false;                                // a move (or the rest after it) is presented
+  Vector<TaskDim> from = Vector<TaskDim>::Zero();     // the move's start [m, world]: the slot frame's origin
+  Vector<TaskDim> to = Vector<TaskDim>::Zero();       // its target [m, world]
+  double move_time_s = 0.0;                           // t_m of the move's minimum-jerk profile [s]
+  // The aim stiffness k the task asks for [N/m] (the progressive algorithm's,
+  // 000 section III); NaN: the law's own configured value.
+  double aim_stiffness = std::numeric_limits<double>::quiet_NaN();
+};
 
 /// What a law sees each tick (the estimator stage fills it from the device's
 /// measurement, the task stage sets the reference). Forces are those the
@@ -32,6 +48,7 @@ struct ControlInput {
   // Reference from the task stage (virtual trajectory x₀, ẋ₀ of 000 eq. 3).
   Vector<TaskDim> x_ref = Vector<TaskDim>::Zero();
   Vector<TaskDim> xd_ref = Vector<TaskDim>::Zero();
+  MoveGuidance<TaskDim> move{};                     // the task's current move (inactive: none)
 };
 
 /// What a law returns: joint torques plus the internals telemetry shows.

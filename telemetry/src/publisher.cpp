@@ -26,6 +26,7 @@ const char* to_string(EventType t) noexcept {
     case EventType::kFault: return "fault";
     case EventType::kSafeMode: return "safe_mode";
     case EventType::kOverrun: return "overrun";
+    case EventType::kTask: return "task";
   }
   return "unknown";
 }

@@ -8,7 +8,8 @@
 namespace backdrive::analysis {
 
 ClockSpec read_clock_spec(const config::YamlSection& clock) {
-  clock.allow_only({"centre", "radius", "targets", "p2_direction_deg", "order", "move_time_s", "dwell_time_s"});
+  clock.allow_only({"centre", "radius", "targets", "p2_direction_deg", "order", "move_time_s", "dwell_time_s",
+                    "hit_radius_m", "initiation_speed_fraction", "initiation_timeout_s", "reach_timeout_s"});
   ClockSpec c;
   if (clock.has("centre")) {
     const auto centre = clock.number_list("centre", -10.0, 10.0);
@@ -24,6 +25,10 @@ ClockSpec read_clock_spec(const config::YamlSection& clock) {
   c.order = order == "clockwise" ? ClockOrder::kClockwise : ClockOrder::kCounterclockwise;
   c.move_time_s = clock.number_or("move_time_s", c.move_time_s, 0.05, 60.0);
   c.dwell_time_s = clock.number_or("dwell_time_s", c.dwell_time_s, 0.0, 60.0);
+  c.hit_radius_m = clock.number_or("hit_radius_m", c.hit_radius_m, 1e-4, 0.2);
+  c.initiation_speed_fraction = clock.number_or("initiation_speed_fraction", c.initiation_speed_fraction, 0.0, 1.0);
+  c.initiation_timeout_s = clock.number_or("initiation_timeout_s", c.initiation_timeout_s, 0.0, 600.0);
+  c.reach_timeout_s = clock.number_or("reach_timeout_s", c.reach_timeout_s, 0.0, 600.0);
   return c;
 }
 

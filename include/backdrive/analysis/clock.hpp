@@ -38,8 +38,20 @@ struct ClockSpec {
   double p2_direction = -std::numbers::pi / 2.0;  // rad, from P1 to P2
   ClockOrder order = ClockOrder::kClockwise;
   // Timing of the exercise (the task stage).
-  double move_time_s = 1.5;   // minimum-jerk movement time
-  double dwell_time_s = 1.0;  // rest at each target and at the centre
+  double move_time_s = 1.5;   // minimum-jerk movement time t_m
+  double dwell_time_s = 1.0;  // rest at each target and at the centre, after a move ends
+  // The game (000 section III): how a move starts and ends.
+  double hit_radius_m = 0.01;             // the hand within this of the target: reached
+  // The reference (the channel's back wall) waits at the move's start until the
+  // hand's speed along the target axis exceeds this fraction of the minimum-jerk
+  // peak speed 1.875·l_m/t_m (IMT: 0.4), or initiation_timeout_s passes.
+  // 0: no wait (the reference starts when the move is presented).
+  double initiation_speed_fraction = 0.0;
+  double initiation_timeout_s = 2.0;      // s; then the wall starts anyway (a "timeout" event)
+  // After the reference arrives, wait up to this long for the hand to reach the
+  // target before the rest begins (a "timeout" event when it does not).
+  // 0: the move ends when the reference arrives.
+  double reach_timeout_s = 0.0;
 };
 
 /// Direction [rad] from P1 to target point `index` (1 .. targets).

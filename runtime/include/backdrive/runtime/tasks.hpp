@@ -31,7 +31,9 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <functional>
 #include <memory>
 #include <numbers>
@@ -135,25 +137,74 @@ class ScriptedTask final : public TaskStage<Dof, TaskDim> {
   Fn f_;
 };
 
+/// One move of the clock game as the ClockTask runs it.
+template <int TaskDim>
+struct ClockMove {
+  enum class Phase : std::int8_t {
+    kWaiting,   // presented; the reference waits at `from` for the patient to initiate
+    kMoving,    // the reference (the back wall) moves on its minimum-jerk profile
+    kHolding,   // the reference has arrived; waiting (reach_timeout_s) for the hand to reach
+    kResting,   // the rest (dwell_time_s) before the next move
+  };
+  Phase phase = Phase::kWaiting;
+  bool counts = false;        // part of a game (false for the approach start → P1)
+  std::int64_t number = -1;   // moves of the games so far (0-based); -1 the approach
+  int game = 0;               // 1-based game (circuit of 2·targets moves) it belongs to
+  int move_in_game = 0;       // 1 .. 2·targets
+  int from_index = 0;         // clock point indices (0: P1)
+  int to_index = 0;
+  Vector<TaskDim> from = Vector<TaskDim>::Zero();
+  Vector<TaskDim> to = Vector<TaskDim>::Zero();
+  double move_time_s = 0.0;   // t_m of this move
+  double presented_s = 0.0;   // task time it was presented [s]
+  double wall_start_s = 0.0;  // task time the reference started [s]
+  double rest_start_s = 0.0;  // task time the rest began [s]
+  bool initiated = false;     // the patient initiated it (speed above the threshold)
+  bool reached = false;       // the hand came within hit_radius_m of `to`
+  bool timed_out = false;     // initiation or reach timed out
+  double reach_s = 0.0;       // time of the reach, from wall_start_s [s]
+};
+
+/// The clock task (000 section III, 004 Fig. 5): a centre P1 and `targets`
+/// points on a circle; one game is 2·targets moves, P1 → P2 → P1 → P3 … → P1.
+/// Each move:
+///   presented (event move_start, the target announced) → the reference waits at
+///   the start until the hand's speed along the target axis exceeds
+///   initiation_speed_fraction·1.875·l_m/t_m (event initiation) or
+///   initiation_timeout_s passes (event timeout) → the reference runs the
+///   minimum-jerk profile l_m(10τ³ − 15τ⁴ + 6τ⁵) over t_m (000 eq. 8, corrected)
+///   → it holds the target, up to reach_timeout_s for the hand to come within
+///   hit_radius_m (event reach, or timeout) → the rest of dwell_time_s.
+/// With initiation_speed_fraction = 0 and reach_timeout_s = 0 (the defaults)
+/// the clock is time-driven: each move takes t_m + dwell_time_s exactly.
+/// The move is handed to the law (TaskReference::move): the back-wall channel
+/// builds its slot frame from it and renders the reference as the wall.
+/// set_move_time / set_aim_stiffness (the progressive algorithm, TherapyTask)
+/// apply from the next move presented.
 template <int Dof, int TaskDim>
 class ClockTask final : public TaskStage<Dof, TaskDim> {
  public:
   using VecX = Vector<TaskDim>;
+  using Move = ClockMove<TaskDim>;
+  using Phase = typename Move::Phase;
   using typename TaskStage<Dof, TaskDim>::Input;
 
-  explicit ClockTask(const analysis::ClockSpec& spec) noexcept : spec_(spec) {}
+  explicit ClockTask(const analysis::ClockSpec& spec) noexcept : spec_(spec), move_time_s_(spec.move_time_s) {}
 
   /// The centre: the spec's where it gives one (its first entries), the handle's start elsewhere.
   /// A handle that starts away from the centre (by more than kApproachTolerance_m)
-  /// is first brought to P1 by a minimum-jerk move and a dwell, so the
-  /// reference never steps.
+  /// is first brought to P1 by a minimum-jerk move and a rest (a move that is
+  /// not part of any game), so the reference never steps.
   void reset(const Input& first) noexcept override {
     start_ = first.task.position.allFinite() ? first.task.position : VecX::Zero();
     centre_ = start_;
     for (int i = 0; i < TaskDim && i < spec_.centre_size; ++i) centre_[i] = spec_.centre[i];
-    approach_ = (start_ - centre_).norm() > kApproachTolerance_m;
-    segment_ = kNoSegment;
     t0_ = first.time_s;
+    moves_done_ = 0;
+    finished_ = false;
+    have_last_ = false;
+    present_pending_ = true;
+    approach_ = (start_ - centre_).norm() > kApproachTolerance_m;
   }
 
   static constexpr double kApproachTolerance_m = 1e-3;
@@ -161,55 +212,203 @@ class ClockTask final : public TaskStage<Dof, TaskDim> {
   /// Point `index` (0: P1, the centre; 1..N: P2..).
   VecX point(int index) const noexcept { return analysis::clock_point<TaskDim>(spec_, centre_, index); }
   const VecX& centre() const noexcept { return centre_; }
+  int moves_per_game() const noexcept { return 2 * spec_.targets; }
 
   void update(const Input& in, TaskReference<TaskDim>& ref) noexcept override {
-    const double cycle = spec_.move_time_s + spec_.dwell_time_s;
-    double t = in.time_s - t0_;
+    const double t = in.time_s - t0_;
     ref.target_changed = false;
-    if (approach_ && t < cycle) {  // the start → P1 move
-      if (segment_ != kApproachSegment) {
-        segment_ = kApproachSegment;
-        move_ = MinJerkTrajectory<TaskDim>(start_, centre_, 0.0, spec_.move_time_s);
-        ref.target_changed = true;
-      }
-      const MinJerkSample<TaskDim> s = move_.sample(t);
-      ref.x = s.position;
-      ref.xd = s.velocity;
-      ref.target_point = 1;
-      ref.target = centre_;
-      return;
+    finished_ = false;
+    if (present_pending_) present(approach_ ? -1 : 0, 0.0, ref);
+    // A move may end and the next begin within one tick (no waiting, no rest).
+    for (int guard = 0; guard < 4; ++guard) {
+      if (!advance(in, t, ref)) break;
     }
-    if (approach_) t -= cycle;
-    const auto seg = static_cast<std::int64_t>(std::floor(std::max(0.0, t) / cycle));
-    // Even segments go out to target (seg/2 mod N) + 1, odd ones come back to the centre.
-    const int out_index = static_cast<int>((seg / 2) % spec_.targets) + 1;
-    const int to_index = seg % 2 == 0 ? out_index : 0;
-    const int from_index = seg % 2 == 0 ? 0 : out_index;
-    if (seg != segment_) {
-      segment_ = seg;
-      move_ = MinJerkTrajectory<TaskDim>(point(from_index), point(to_index), static_cast<double>(seg) * cycle,
-                                         spec_.move_time_s);
-      ref.target_changed = true;
-    }
-    const MinJerkSample<TaskDim> s = move_.sample(t);
-    ref.x = s.position;
-    ref.xd = s.velocity;
-    ref.target_point = to_index + 1;
-    ref.target = move_.goal();
+    fill_reference(t, ref);
   }
   const char* name() const noexcept override { return "clock"; }
   const analysis::ClockSpec& spec() const noexcept { return spec_; }
 
+  /// The move in progress.
+  const Move& move() const noexcept { return move_; }
+  /// True on the tick a move ended (its record is last_move()).
+  bool move_finished() const noexcept { return finished_; }
+  const Move& last_move() const noexcept { return last_; }
+  /// Moves of the games completed so far.
+  std::int64_t moves_done() const noexcept { return moves_done_; }
+
+  /// t_m of the moves presented from now on [s] (> 0).
+  void set_move_time(double t_m) noexcept {
+    if (std::isfinite(t_m) && t_m > 0.0) move_time_s_ = t_m;
+  }
+  double move_time() const noexcept { return move_time_s_; }
+  /// The aim stiffness handed to the law with each move [N/m] (NaN: the law's own).
+  void set_aim_stiffness(double k) noexcept { aim_stiffness_ = k; }
+  double aim_stiffness() const noexcept { return aim_stiffness_; }
+  /// Stop presenting moves: the reference holds the last target (the session is over).
+  void finish() noexcept { stopped_ = true; }
+  bool stopped() const noexcept { return stopped_; }
+
  private:
-  static constexpr std::int64_t kNoSegment = -1;
-  static constexpr std::int64_t kApproachSegment = -2;
+  /// Present move `number` (-1: the approach) at task time `at`.
+  void present(std::int64_t number, double at, TaskReference<TaskDim>& ref) noexcept {
+    present_pending_ = false;
+    Move m;
+    m.number = number;
+    m.counts = number >= 0;
+    m.move_time_s = move_time_s_;
+    m.presented_s = at;
+    if (number < 0) {
+      m.from = start_;
+      m.from_index = -1;
+      m.to_index = 0;
+      m.to = centre_;
+    } else {
+      // Even moves go out to target (n/2 mod N) + 1, odd ones come back to the centre.
+      const int out_index = static_cast<int>((number / 2) % spec_.targets) + 1;
+      m.to_index = number % 2 == 0 ? out_index : 0;
+      m.from_index = number % 2 == 0 ? 0 : out_index;
+      m.from = point(m.from_index);
+      m.to = point(m.to_index);
+      m.game = static_cast<int>(number / moves_per_game()) + 1;
+      m.move_in_game = static_cast<int>(number % moves_per_game()) + 1;
+    }
+    m.phase = Phase::kWaiting;
+    move_ = m;
+    traj_ = MinJerkTrajectory<TaskDim>(m.from, m.to, at, m.move_time_s);
+    ref.target_changed = true;
+    char text[48];
+    if (m.counts) {
+      std::snprintf(text, sizeof text, "P%d from P%d, game %d move %d", m.to_index + 1, m.from_index + 1, m.game,
+                    m.move_in_game);
+    } else {
+      std::snprintf(text, sizeof text, "P1 from the start (approach)");
+    }
+    ref.add_event(TaskEventKind::kMoveStart, m.to_index + 1, m.from_index + 1, m.move_in_game, text);
+    if (spec_.initiation_speed_fraction <= 0.0 || !m.counts) start_wall(at);  // no wait (and none for the approach)
+  }
+
+  void start_wall(double at) noexcept {
+    move_.phase = Phase::kMoving;
+    move_.wall_start_s = at;
+    traj_ = MinJerkTrajectory<TaskDim>(move_.from, move_.to, at, move_.move_time_s);
+  }
+
+  void begin_rest(double at) noexcept {
+    move_.phase = Phase::kResting;
+    move_.rest_start_s = at;
+  }
+
+  void check_reach(const Input& in, double t, TaskReference<TaskDim>& ref) noexcept {
+    if (move_.reached || !move_.counts || !in.task.position.allFinite()) return;
+    if ((in.task.position - move_.to).norm() <= spec_.hit_radius_m) {
+      move_.reached = true;
+      move_.reach_s = t - move_.wall_start_s;
+      char text[16];
+      std::snprintf(text, sizeof text, "P%d", move_.to_index + 1);
+      ref.add_event(TaskEventKind::kReach, move_.to_index + 1, move_.reach_s, 0.0, text);
+    }
+  }
+
+  /// One transition of the move's state, if its condition holds at time t.
+  bool advance(const Input& in, double t, TaskReference<TaskDim>& ref) noexcept {
+    switch (move_.phase) {
+      case Phase::kWaiting: {
+        const VecX axis = move_.to - move_.from;
+        const double l_m = axis.norm();
+        const double speed = l_m > 0.0 && in.task.velocity.allFinite() ? in.task.velocity.dot(axis) / l_m : 0.0;
+        const double threshold = spec_.initiation_speed_fraction * 1.875 * l_m / move_.move_time_s;
+        char text[16];
+        std::snprintf(text, sizeof text, "P%d", move_.to_index + 1);
+        if (speed > threshold) {
+          move_.initiated = true;
+          ref.add_event(TaskEventKind::kInitiation, move_.to_index + 1, t - move_.presented_s, speed, text);
+          start_wall(t);
+          return true;
+        }
+        if (t - move_.presented_s >= spec_.initiation_timeout_s) {
+          move_.timed_out = true;
+          ref.add_event(TaskEventKind::kTimeout, move_.to_index + 1, 0.0, t - move_.presented_s, text);
+          start_wall(t);
+          return true;
+        }
+        return false;
+      }
+      case Phase::kMoving: {
+        check_reach(in, t, ref);
+        const double arrive = move_.wall_start_s + move_.move_time_s;
+        if (t < arrive) return false;
+        if (spec_.reach_timeout_s <= 0.0 || move_.reached || !move_.counts) {
+          begin_rest(arrive);
+        } else {
+          move_.phase = Phase::kHolding;
+        }
+        return true;
+      }
+      case Phase::kHolding: {
+        check_reach(in, t, ref);
+        if (move_.reached) {
+          begin_rest(t);
+          return true;
+        }
+        const double arrive = move_.wall_start_s + move_.move_time_s;
+        if (t - arrive >= spec_.reach_timeout_s) {
+          move_.timed_out = true;
+          char text[16];
+          std::snprintf(text, sizeof text, "P%d", move_.to_index + 1);
+          ref.add_event(TaskEventKind::kTimeout, move_.to_index + 1, 1.0, t - move_.wall_start_s, text);
+          begin_rest(t);
+          return true;
+        }
+        return false;
+      }
+      case Phase::kResting: {
+        check_reach(in, t, ref);
+        const double end = move_.rest_start_s + spec_.dwell_time_s;
+        if (t < end || stopped_) return false;
+        last_ = move_;
+        have_last_ = true;
+        finished_ = true;
+        if (move_.counts) ++moves_done_;
+        present(move_.counts ? move_.number + 1 : 0, end, ref);
+        return true;
+      }
+    }
+    return false;
+  }
+
+  void fill_reference(double t, TaskReference<TaskDim>& ref) noexcept {
+    if (move_.phase == Phase::kWaiting) {
+      ref.x = move_.from;
+      ref.xd.setZero();
+    } else {
+      const MinJerkSample<TaskDim> s = traj_.sample(t);
+      ref.x = s.position;
+      ref.xd = s.velocity;
+    }
+    ref.target_point = move_.to_index + 1;
+    ref.target = move_.to;
+    ref.move.active = true;
+    ref.move.from = move_.from;
+    ref.move.to = move_.to;
+    ref.move.move_time_s = move_.move_time_s;
+    ref.move.aim_stiffness = aim_stiffness_;
+  }
+
   analysis::ClockSpec spec_;
+  double move_time_s_;
+  double aim_stiffness_ = std::numeric_limits<double>::quiet_NaN();
   VecX start_ = VecX::Zero();
   VecX centre_ = VecX::Zero();
   bool approach_ = false;
-  std::int64_t segment_ = kNoSegment;
+  bool present_pending_ = true;
+  bool finished_ = false;
+  bool have_last_ = false;
+  bool stopped_ = false;
+  std::int64_t moves_done_ = 0;
   double t0_ = 0.0;
-  MinJerkTrajectory<TaskDim> move_{};
+  Move move_{};
+  Move last_{};
+  MinJerkTrajectory<TaskDim> traj_{};
 };
 
 /// The excitation for identification (`task: excite:`, ExciteSpec): on each task

@@ -202,6 +202,7 @@ class Tick {
       task_ran = true;
       in_.x_ref = ref.x;
       in_.xd_ref = ref.xd;
+      in_.move = ref.move;
     } else if (!task_started_) {
       in_.x_ref = in_.task.position;
       in_.xd_ref.setZero();
@@ -214,6 +215,15 @@ class Tick {
         char text[16];
         std::snprintf(text, sizeof text, "P%d", ref.target_point);
         sink_->event(telemetry::EventType::kTarget, ref.target_point, v, text, clock.time_s, clock.utime);
+      }
+    }
+    if (task_ran && sink_ != nullptr) {
+      for (int i = 0; i < ref.num_events && i < TaskReference<kTask>::kMaxEvents; ++i) {
+        const TaskEvent& e = ref.events[i];
+        char text[96];
+        std::snprintf(text, sizeof text, "%s %s", to_string(e.kind), e.text);
+        sink_->event(telemetry::EventType::kTask, static_cast<std::int32_t>(e.kind), e.value, text, clock.time_s,
+                     clock.utime);
       }
     }
     // --- safety admits, law, safety limits

@@ -26,6 +26,7 @@ enum class EventType : std::int16_t {
   kFault = 5,
   kSafeMode = 6,
   kOverrun = 7,
+  kTask = 8,  // a task event (code: TaskEventKind, value: its payload; backdrive/task_stage.hpp)
 };
 const char* to_string(EventType t) noexcept;
 
