@@ -276,7 +276,7 @@ class ClockTask final : public TaskStage<Dof, TaskDim> {
     move_ = m;
     traj_ = MinJerkTrajectory<TaskDim>(m.from, m.to, at, m.move_time_s);
     ref.target_changed = true;
-    char text[48];
+    char text[96];  // (add_event keeps the first 63 characters)
     if (m.counts) {
       std::snprintf(text, sizeof text, "P%d from P%d, game %d move %d", m.to_index + 1, m.from_index + 1, m.game,
                     m.move_in_game);
@@ -303,7 +303,7 @@ class ClockTask final : public TaskStage<Dof, TaskDim> {
     if ((in.task.position - move_.to).norm() <= spec_.hit_radius_m) {
       move_.reached = true;
       move_.reach_s = t - move_.wall_start_s;
-      char text[16];
+      char text[24];
       std::snprintf(text, sizeof text, "P%d", move_.to_index + 1);
       ref.add_event(TaskEventKind::kReach, move_.to_index + 1, move_.reach_s, 0.0, text);
     }
@@ -317,7 +317,7 @@ class ClockTask final : public TaskStage<Dof, TaskDim> {
         const double l_m = axis.norm();
         const double speed = l_m > 0.0 && in.task.velocity.allFinite() ? in.task.velocity.dot(axis) / l_m : 0.0;
         const double threshold = spec_.initiation_speed_fraction * 1.875 * l_m / move_.move_time_s;
-        char text[16];
+        char text[24];
         std::snprintf(text, sizeof text, "P%d", move_.to_index + 1);
         if (speed > threshold) {
           move_.initiated = true;
@@ -353,7 +353,7 @@ class ClockTask final : public TaskStage<Dof, TaskDim> {
         const double arrive = move_.wall_start_s + move_.move_time_s;
         if (t - arrive >= spec_.reach_timeout_s) {
           move_.timed_out = true;
-          char text[16];
+          char text[24];
           std::snprintf(text, sizeof text, "P%d", move_.to_index + 1);
           ref.add_event(TaskEventKind::kTimeout, move_.to_index + 1, 1.0, t - move_.wall_start_s, text);
           begin_rest(t);
