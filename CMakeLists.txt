@@ -64,7 +64,9 @@ add_dependencies(backdrive_telemetry_objects backdrive_lcmtypes)
 if(TARGET backdrive_header_check_telemetry)
   add_dependencies(backdrive_header_check_telemetry backdrive_lcmtypes)
 endif()
-backdrive_layer(runtime DEPENDS backdrive_controllers backdrive_hal backdrive_telemetry)
+# runtime's patient record (runtime/src/patient_record.cpp) reads and writes JSON;
+# nlohmann-json is header-only and stays out of the public headers.
+backdrive_layer(runtime DEPENDS backdrive_controllers backdrive_hal backdrive_telemetry PRIVATE_LIBS nlohmann_json::nlohmann_json)
 
 # --- backdrive_lib: everything compiled once (libbackdrive.so), the layers' objects.
 add_library(backdrive_lib SHARED
