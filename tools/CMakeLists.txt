@@ -1,9 +1,18 @@
 # Every tools/backdrive-NAME.cpp (or tools/backdrive-NAME/*.cpp) becomes the
 # executable build/bin/backdrive-NAME. tools/examples/ is built separately, as
 # a lab would build it, against the installed package (see tests/).
+# tools/common/*.cpp is code the tools share (running gnuplot, the therapist's
+# report): the static library backdrive_tool_common, which every tool links
+# through backdrive_tool_deps. Its folder is not named backdrive-*, so the
+# globs below do not take it for a tool.
+file(GLOB _tool_common CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/common/*.cpp)
+add_library(backdrive_tool_common STATIC ${_tool_common})
+target_include_directories(backdrive_tool_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
+target_link_libraries(backdrive_tool_common PUBLIC backdrive::backdrive PRIVATE backdrive_warnings)
+
 add_library(backdrive_tool_deps INTERFACE)
 target_link_libraries(backdrive_tool_deps INTERFACE
-  backdrive::backdrive backdrive_identification backdrive_warnings CLI11::CLI11 nlohmann_json::nlohmann_json
+  backdrive::backdrive backdrive_tool_common backdrive_identification backdrive_warnings CLI11::CLI11 nlohmann_json::nlohmann_json
   Ceres::ceres PkgConfig::LCM urdfdom::urdfdom_model yaml-cpp)
 target_compile_definitions(backdrive_tool_deps INTERFACE
   BACKDRIVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -6,12 +6,8 @@
 //   torque     the commanded joint torques over time
 //   stiffness  the stiffness the law applied and the support force over time
 //   latency    the histogram of the loop's measured period (real-time runs)
+#include "gnuplot.hpp"
 #include "replay.hpp"
-
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -19,8 +15,6 @@
 #include <fstream>
 #include <map>
 #include <sstream>
-
-extern char** environ;
 
 namespace backdrive::replay {
 
@@ -35,33 +29,7 @@ struct PlotOptions {
   int max_points = 4000;
 };
 
-std::string gp_quote(const std::string& s) {
-  std::string q = "'";
-  for (const char c : s) q += c == '\'' ? std::string("''") : std::string(1, c);
-  return q + "'";
-}
-
-int run_gnuplot(const fs::path& script, std::string& err_text) {
-  const fs::path err = script.string() + ".err";
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
-  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
-  std::string prog = "gnuplot";
-  std::string arg = script.string();
-  char* argv[] = {prog.data(), arg.data(), nullptr};
-  pid_t pid = 0;
-  const int rc = posix_spawnp(&pid, "gnuplot", &fa, nullptr, argv, environ);
-  posix_spawn_file_actions_destroy(&fa);
-  if (rc != 0) return -1;
-  int status = 0;
-  waitpid(pid, &status, 0);
-  std::ifstream in(err);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  err_text = ss.str();
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128;
-}
+using tools::gnuplot_quote;
 
 void plot(const PlotOptions& o) {
   std::vector<std::string> panels;
@@ -77,12 +45,14 @@ void plot(const PlotOptions& o) {
       panels.push_back(p);
     }
   }
+  const fs::path out = o.out.empty() ? fs::path(o.log + ".png") : fs::path(o.out);
+  const int cols = panels.size() > 3 ? 3 : static_cast<int>(panels.size());
+  const int rows = (static_cast<int>(panels.size()) + cols - 1) / cols;
+  // The terminal first: a file type gnuplot is not asked for is refused before the log is read.
+  const std::string terminal = tools::gnuplot_terminal(out, 520 * cols, 420 * rows + 40);
   const Session s = read_session(o.log);
   warn_damage(o.log, s.damage);
   if (s.states.empty()) throw ReplayError(o.log + ": the log has no BD_STATE of this version of backdrive: nothing to plot");
-  const fs::path out = o.out.empty() ? fs::path(o.log + ".png") : fs::path(o.out);
-  const std::string ext = out.extension().string();
-  if (ext != ".png" && ext != ".svg") throw ReplayError("-o " + out.string() + ": the file must end in .png or .svg");
 
   char tmpl[] = "/tmp/backdrive-plot-XXXXXX";
   if (mkdtemp(tmpl) == nullptr) throw ReplayError("cannot create a temporary folder in /tmp");
@@ -153,24 +123,17 @@ void plot(const PlotOptions& o) {
     title += ": " + s.options.value("robot", std::string()) + ", " + s.options.value("controller", std::string()) + ", task " +
              s.options.value("task", std::string());
   }
-  const int cols = panels.size() > 3 ? 3 : static_cast<int>(panels.size());
-  const int rows = (static_cast<int>(panels.size()) + cols - 1) / cols;
   std::ostringstream g;
-  const std::string data = gp_quote((dir / "state.dat").string());
-  if (ext == ".png") {
-    g << "set terminal pngcairo size " << 520 * cols << "," << 420 * rows + 40 << " font 'sans,10'\n";
-  } else {
-    g << "set terminal svg size " << 520 * cols << "," << 420 * rows + 40 << " font 'sans,10'\n";
-  }
-  g << "set output " << gp_quote(out.string()) << "\nset grid\nset key top right box opaque\n";
-  g << "set multiplot layout " << rows << "," << cols << " title " << gp_quote(title) << "\n";
+  const std::string data = gnuplot_quote((dir / "state.dat").string());
+  g << terminal << "set grid\nset key top right box opaque\n";
+  g << "set multiplot layout " << rows << "," << cols << " title " << gnuplot_quote(title) << "\n";
   for (const auto& p : panels) {
     g << "unset logscale; set autoscale; set size noratio; unset y2tics; unset y2label; set style data lines\n";
     if (p == "path") {
       if (nt >= 2) {
         g << "set title 'hand path over the targets (world frame)'\nset xlabel 'x [m]'\nset ylabel 'y [m]'\nset size ratio -1\n";
         g << "plot " << data << " using " << c_x << ":" << c_x + 1 << " title 'hand' lw 1.5, "
-          << gp_quote((dir / "targets.dat").string()) << " using 1:2 with points pt 7 ps 1.5 title 'targets'\n";
+          << gnuplot_quote((dir / "targets.dat").string()) << " using 1:2 with points pt 7 ps 1.5 title 'targets'\n";
       } else {
         g << "set title 'hand position over time'\nset xlabel 't [s]'\nset ylabel 'x [m]'\n";
         g << "plot " << data << " using 1:" << c_x << " title 'hand' lw 1.5\n";
@@ -196,21 +159,11 @@ void plot(const PlotOptions& o) {
       g << "set title '" << (fast ? "loop period (fast clock: the nominal period)" : "loop period, measured") << "'\n"
         << "set xlabel 'period [us]'\nset ylabel 'ticks'\nset logscale y\nset style fill solid 0.6\nbw = 5\n"
         << "bin(v) = bw * floor(v / bw + 0.5)\n"
-        << "plot " << gp_quote((dir / "period.dat").string()) << " using (bin($1)):(1) smooth frequency with boxes title 'ticks'\n";
+        << "plot " << gnuplot_quote((dir / "period.dat").string()) << " using (bin($1)):(1) smooth frequency with boxes title 'ticks'\n";
     }
   }
   g << "unset multiplot\n";
-  const fs::path script = dir / "plot.gp";
-  {
-    std::ofstream sf(script);
-    sf << g.str();
-  }
-  std::string err;
-  const int rc = run_gnuplot(script, err);
-  if (rc == -1) throw ReplayError("gnuplot was not found: install Debian's gnuplot-nox (tools/quickstart.sh installs it)");
-  if (rc != 0 || !fs::exists(out) || fs::file_size(out) == 0) {
-    throw ReplayError("gnuplot failed (status " + std::to_string(rc) + "): " + err);
-  }
+  tools::run_gnuplot(g.str(), out);
   std::printf("%s\n", out.c_str());
 }
 
