@@ -13,6 +13,11 @@ target_compile_definitions(backdrive_test_common PUBLIC
   BACKDRIVE_BINARY_DIR="${PROJECT_BINARY_DIR}"
   BACKDRIVE_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
   BACKDRIVE_LCM_JAR="${LCM_JAR}")
+# The code the tools share (tools/common: gnuplot, the therapist's report), with
+# its include folder; absent when the tools are not built (BACKDRIVE_BUILD_TOOLS=OFF).
+if(TARGET backdrive_tool_common)
+  target_link_libraries(backdrive_test_common PUBLIC backdrive_tool_common)
+endif()
 
 # backdrive_unit_tests builds just the unit-labelled suites and the tools some
 # of them run (the sanitizer job builds only this).
@@ -28,6 +33,9 @@ foreach(label unit sim vm perf)
   file(GLOB _suites CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${label}/test_*.cpp)
   foreach(src ${_suites})
     get_filename_component(name ${src} NAME_WE)
+    if(name STREQUAL "test_therapy_report" AND NOT TARGET backdrive_tool_common)
+      continue()  # it tests tools/common
+    endif()
     add_executable(${name} ${src})
     target_link_libraries(${name} PRIVATE backdrive_test_common GTest::gtest_main)
     # Suites that read machine-wide state another test's run would change
