@@ -9,7 +9,7 @@
 
 namespace backdrive::runtime {
 
-std::vector<std::string> task_names() { return {"clock", "hold", "excite"}; }
+std::vector<std::string> task_names() { return {"clock", "hold", "excite", "therapy"}; }
 
 void ExciteSpec::validate() const {
   const auto fail = [this](const std::string& key, const std::string& problem) {
@@ -39,6 +39,21 @@ void TaskConfig::validate() const {
     throw ConfigError(file, "task.name", "unknown task '" + name + "' (known: " + list + ")");
   }
   if (name == "excite") excite.validate();
+  if (name == "therapy") therapy.validate();
+}
+
+void TherapySpec::validate() const {
+  const auto fail = [this](const std::string& key, const std::string& problem) {
+    throw ConfigError(file, "task.therapy." + key, problem);
+  };
+  if (games < 1 || games > kMaxGames) fail("games", "expected 1 to " + std::to_string(kMaxGames) + " games");
+  progressive.validate(file);
+  if (!(move_time_s >= progressive.t_min_s && move_time_s <= progressive.t_max_s)) {
+    fail("move_time_s", "expected a move time within progressive [t_min_s, t_max_s]");
+  }
+  if (!(aim_stiffness >= progressive.k_min && aim_stiffness <= progressive.k_max)) {
+    fail("aim_stiffness", "expected a stiffness within progressive [k_min, k_max] N/m");
+  }
 }
 
 namespace {
@@ -66,16 +81,37 @@ ExciteSpec read_excite_spec(const config::YamlSection& e, const std::string& fil
   return x;
 }
 
+TherapySpec read_therapy_spec(const config::YamlSection& t, const std::string& file) {
+  t.allow_only({"games", "move_time_s", "aim_stiffness", "progressive", "law"});
+  TherapySpec x;
+  x.file = file;
+  x.law = t.word_or("law", x.law);
+  x.games = static_cast<int>(t.integer_or("games", x.games, 1, TherapySpec::kMaxGames));
+  x.move_time_s = t.number_or("move_time_s", x.move_time_s, 0.05, 60.0);
+  x.aim_stiffness = t.number_or("aim_stiffness", x.aim_stiffness, 0.0, 1e5);
+  const config::YamlSection p = t.section_or_empty("progressive");
+  p.allow_only({"t_min_s", "t_max_s", "k_min", "k_max", "dead_band"});
+  auto& pr = x.progressive;
+  pr.t_min_s = p.number_or("t_min_s", pr.t_min_s, 0.05, 60.0);
+  pr.t_max_s = p.number_or("t_max_s", pr.t_max_s, 0.05, 60.0);
+  pr.k_min = p.number_or("k_min", pr.k_min, 0.0, 1e5);
+  pr.k_max = p.number_or("k_max", pr.k_max, 0.0, 1e5);
+  pr.dead_band = p.number_or("dead_band", pr.dead_band, 0.0, 10.0);
+  x.validate();
+  return x;
+}
+
 }  // namespace
 
 TaskConfig load_task_config(const std::filesystem::path& yaml_file) {
   TaskConfig cfg;
   cfg.file = yaml_file.string();
   const config::YamlSection task = config::load_yaml_file(yaml_file).section_or_empty("task");
-  task.allow_only({"name", "clock", "excite"});
+  task.allow_only({"name", "clock", "excite", "therapy"});
   cfg.name = task.choice_or("name", cfg.name, task_names());
   cfg.clock = analysis::read_clock_spec(task.section_or_empty("clock"));
   cfg.excite = read_excite_spec(task.section_or_empty("excite"), cfg.file);
+  cfg.therapy = read_therapy_spec(task.section_or_empty("therapy"), cfg.file);
   return cfg;
 }
 

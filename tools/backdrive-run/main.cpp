@@ -3,6 +3,7 @@
 //   backdrive-run --config robots/manus.yaml [--hal sim] [--controller NAME]
 //                 [--task NAME] [--duration S] [--fast] [--seed N] [--log FILE]
 //                 [--lcm-url URL] [--channel-prefix P] [--json]
+//   backdrive-run --task therapy --patient FILE [--games N] [--report FILE.png|.svg] ...
 //
 // Without options: the demo. The simulated MIT-MANUS under Cartesian simple
 // impedance control (000 eq. 3) follows the clock task's minimum-jerk reference
@@ -14,6 +15,14 @@
 // before any torque is written. Exit status otherwise says how the run ended
 // (docs/runtime.md): 0 completed, 3 overruns, 4 device error, 5 device
 // deactivated, 6 safe mode, 128+N signal N (130 SIGINT, 143 SIGTERM).
+//
+// --task therapy runs one therapy session (docs/therapy.md): the clock game under
+// the channel law (task.therapy.law) and the progressive algorithm, starting
+// from the patient record's t_m and k (a new record is created when FILE does
+// not exist). After every game the record is rewritten atomically (a crash
+// loses at most the game in progress); at the end the session's report (PNG or
+// SVG) and its CSV are written beside the record (or at --report). The run ends
+// when the games are done (or at --duration, if given).
 
 #include <Eigen/Geometry>  // cross() in hal/sim/environment.hpp for 3-axis robots
 
@@ -24,8 +33,10 @@
 #include "backdrive/robots/load.hpp"
 #include "backdrive/robots/robots.hpp"
 #include "backdrive/runtime/control_loop.hpp"
+#include "backdrive/runtime/patient_record.hpp"
 #include "backdrive/runtime/system.hpp"
 #include "backdrive/telemetry/publisher.hpp"
+#include "therapy_report.hpp"
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -38,6 +49,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <variant>
 
 namespace fs = std::filesystem;
@@ -61,6 +73,10 @@ struct CliOptions {
   std::optional<std::string> channel_prefix;
   bool json = false;
   bool no_realtime = false;
+  bool duration_given = false;
+  std::string patient;
+  std::optional<int> games;
+  std::string report;
 };
 
 /// The default config: robots/manus.yaml here, in the source tree, or installed.
@@ -100,6 +116,92 @@ struct Setup {
   fs::path config;
   backdrive::runtime::RobotFile file;
   std::string controller_name;
+  // --task therapy
+  fs::path patient;
+  backdrive::runtime::PatientRecord record;
+  fs::path report;
+};
+
+/// The therapy session's bookkeeping around the loop: the session entry in the
+/// record, every game's entry written as it ends (a thread that drains the task's
+/// ring, off the real-time thread), the loop stopped when the games are done.
+template <int Dof, int TaskDim>
+class TherapySession {
+ public:
+  using Task = backdrive::runtime::TherapyTask<Dof, TaskDim>;
+  TherapySession(Setup& s, Task& task, const std::string& log) : s_(s), task_(task) {
+    using namespace backdrive::runtime;
+    SessionEntry e;
+    e.index = static_cast<int>(s_.record.sessions.size()) + 1;
+    e.started_utc = utc_timestamp(std::chrono::system_clock::now());
+    e.log_file = log;
+    s_.record.sessions.push_back(e);
+    save_patient_record(s_.patient, s_.record);  // the session is on record before the first torque
+  }
+  int index() const { return s_.record.sessions.back().index; }
+
+  /// Runs `run` (the loop) while a thread writes each game and stops the loop at the end.
+  template <class Run, class Stop>
+  auto run(Run&& run_loop, Stop&& stop) {
+    std::atomic<bool> over{false};
+    std::string error;
+    std::thread writer([&] {
+      try {
+        while (!over.load()) {
+          drain();
+          if (task_.done()) stop();
+          std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        }
+      } catch (const std::exception& ex) {
+        error = ex.what();
+        stop();
+      }
+    });
+    auto result = run_loop();
+    over.store(true);
+    writer.join();
+    if (!error.empty()) throw std::runtime_error("the patient record could not be written: " + error);
+    drain();
+    auto& session = s_.record.sessions.back();
+    session.ended_utc = backdrive::runtime::utc_timestamp(std::chrono::system_clock::now());
+    session.complete = static_cast<int>(session.games.size()) >= task_.spec().games;
+    backdrive::runtime::save_patient_record(s_.patient, s_.record);
+    return result;
+  }
+
+ private:
+  void drain() {
+    backdrive::runtime::GameReport g;
+    bool any = false;
+    while (task_.games().try_pop(g)) {
+      const auto& r = g.result;
+      backdrive::runtime::GameEntry e;
+      e.game = r.game;
+      e.time_s = g.time_s;
+      e.t_m_s = r.t_m_before;
+      e.k_N_per_m = r.k_before;
+      e.t_m_after_s = r.t_m_after;
+      e.k_after_N_per_m = r.k_after;
+      e.moves = r.moves;
+      e.speed_score = r.mean_speed;
+      e.deviation_score = r.mean_deviation;
+      e.speed_level = r.speed_level;
+      e.deviation_level = r.deviation_level;
+      e.updated = r.updated;
+      e.initiation = r.initiated;
+      e.moving = r.moving_to_target;
+      e.aiming = r.aiming;
+      e.reaching = r.reaching;
+      s_.record.sessions.back().games.push_back(e);
+      s_.record.t_m_s = r.t_m_after;  // the next session starts where this game left it
+      s_.record.k_N_per_m = r.k_after;
+      any = true;
+    }
+    if (any) backdrive::runtime::save_patient_record(s_.patient, s_.record);
+  }
+
+  Setup& s_;
+  Task& task_;
 };
 
 template <backdrive::RobotModel M>
@@ -177,7 +279,21 @@ int run_robot(const M& model, Setup& s, const CliOptions& cli) {
     std::fflush(stdout);
   }
 
-  const runtime::LoopResult result = loop.run(*device, *stages.law);
+  std::optional<TherapySession<M::kDof, M::kTaskDim>> therapy;
+  auto* therapy_task = dynamic_cast<runtime::TherapyTask<M::kDof, M::kTaskDim>*>(stages.task.get());
+  if (therapy_task != nullptr) {
+    therapy_task->set_start(s.record.t_m_s, s.record.k_N_per_m);
+    therapy.emplace(s, *therapy_task, cli.log);
+    if (!cli.json) {
+      std::printf("therapy: patient %s, session %d, %d games, starting at t_m %.3f s, k %.1f N/m (record %s)\n",
+                  s.record.patient_id.c_str(), therapy->index(), s.file.task.therapy.games, s.record.t_m_s,
+                  s.record.k_N_per_m, s.patient.string().c_str());
+      std::fflush(stdout);
+    }
+  }
+  const runtime::LoopResult result =
+      therapy ? therapy->run([&] { return loop.run(*device, *stages.law); }, [&] { loop.request_stop(); })
+              : loop.run(*device, *stages.law);
   publisher.stop();
   const double wall_s = static_cast<double>(runtime::monotonic_ns() - wall0) * 1e-9;
 
@@ -217,6 +333,27 @@ int run_robot(const M& model, Setup& s, const CliOptions& cli) {
       {"seed", sim.seed},
       {"log", cli.log},
   };
+  if (therapy) {
+    const int index = therapy->index();
+    fs::path report = s.report;
+    if (report.empty()) {
+      report = s.patient.parent_path() / (s.patient.stem().string() + "-session-" + std::to_string(index) + ".png");
+    }
+    fs::path csv = report;
+    csv.replace_extension(".csv");
+    tools::write_session_csv(s.record, index, csv);
+    tools::write_session_report(s.record, index, report);
+    const auto& session = s.record.sessions.back();
+    out["therapy"] = {{"patient", s.record.patient_id}, {"record", s.patient.string()}, {"session", index},
+                      {"games", session.games.size()}, {"complete", session.complete},
+                      {"t_m_s", s.record.t_m_s}, {"k_N_per_m", s.record.k_N_per_m},
+                      {"report", report.string()}, {"csv", csv.string()}};
+    if (!cli.json) {
+      std::printf("therapy: %zu games played; next session starts at t_m %.3f s, k %.1f N/m\nreport: %s\ncsv: %s\n",
+                  session.games.size(), s.record.t_m_s, s.record.k_N_per_m, report.string().c_str(),
+                  csv.string().c_str());
+    }
+  }
   if (cli.json) {
     std::printf("%s\n", out.dump().c_str());
   } else {
@@ -250,8 +387,12 @@ int main(int argc, char** argv) {
   app.add_option("--hal", cli.hal, "device: sim (the simulated plant of the yaml's sim: section)")->capture_default_str();
   app.add_option("--controller", cli.controller,
                  "interaction law (default: the yaml's controller.name; known: " + controllers::law_name_list() + ")");
-  app.add_option("--task", cli.task, "task layer: clock | hold | excite (default: the yaml's task.name; excite: task.excite)");
-  app.add_option("--duration", cli.duration_s, "seconds of loop time; 0: until Ctrl-C")->capture_default_str();
+  app.add_option("--task", cli.task,
+                 "task layer: clock | hold | excite | therapy (default: the yaml's task.name; excite: task.excite; "
+                 "therapy: task.therapy, with --patient)");
+  auto* duration_opt = app.add_option("--duration", cli.duration_s,
+                                      "seconds of loop time; 0: until Ctrl-C (therapy: until the games are done)")
+                           ->capture_default_str();
   app.add_flag("--fast", cli.fast, "simulated time, as fast as possible, deterministic (no sleeping)");
   app.add_option("--seed", cli.seed, "seed of every random process (overrides sim.seed)");
   app.add_option("--log", cli.log, "write an LCM event log (lcm-logplayer plays it)");
@@ -259,6 +400,12 @@ int main(int argc, char** argv) {
   app.add_option("--channel-prefix", cli.channel_prefix, "prefix of the channel names BD_STATE, BD_LOOP_STATS, BD_EVENT, BD_CONFIG");
   app.add_flag("--json", cli.json, "print the run's statistics as one JSON object, the last line of stdout");
   app.add_flag("--no-realtime", cli.no_realtime, "do not ask for SCHED_FIFO, mlockall and CPU affinity");
+  app.add_option("--patient", cli.patient,
+                 "--task therapy: the patient record (JSON; created when absent; docs/therapy.md)");
+  app.add_option("--games", cli.games, "--task therapy: games in the session (default: task.therapy.games)")
+      ->check(CLI::Range(1, runtime::TherapySpec::kMaxGames));
+  app.add_option("--report", cli.report,
+                 "--task therapy: the session report, .png or .svg (default: beside the record), and its .csv");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -266,6 +413,7 @@ int main(int argc, char** argv) {
     return rc == 0 ? 0 : kExitBadInput;
   }
   cli.config_given = config_opt->count() > 0;
+  cli.duration_given = duration_opt->count() > 0;
 
   Setup s;
   try {
@@ -294,6 +442,35 @@ int main(int argc, char** argv) {
       s.file.task.name = cli.task;
       s.file.task.file = "(command line) --task";
       s.file.task.validate();
+    }
+    if (s.file.task.name == "therapy") {
+      if (cli.patient.empty()) throw ConfigError("(command line)", "--patient", "--task therapy needs a patient record");
+      if (cli.games) s.file.task.therapy.games = *cli.games;
+      s.file.task.therapy.validate();
+      if (cli.controller.empty()) s.controller_name = s.file.task.therapy.law;
+      if (!cli.duration_given) s.file.loop.duration_s = 0.0;  // until the games are done
+      s.patient = cli.patient;
+      if (!cli.report.empty()) {
+        s.report = cli.report;
+        const std::string ext = s.report.extension().string();
+        if (ext != ".png" && ext != ".svg") throw ConfigError("(command line)", "--report", "expected a .png or .svg file");
+      }
+      if (runtime::patient_record_exists(s.patient)) {
+        s.record = runtime::load_patient_record(s.patient);  // a corrupt record is refused (exit 2), never reset
+      } else {
+        s.record = runtime::create_patient_record(s.patient, s.patient.stem().string(), s.file.task.therapy.move_time_s,
+                                                  s.file.task.therapy.aim_stiffness);
+      }
+      // The simulated patient knows how many sessions it has had (its recovery, docs/sim.md).
+      if (s.file.sim.environment.type == "patient") {
+        s.file.sim.environment.values["recovery.session"] = {static_cast<double>(s.record.sessions.size() + 1)};
+      }
+    } else if (!cli.patient.empty() || cli.games || !cli.report.empty()) {
+      throw ConfigError("(command line)", "--patient", "--patient, --games and --report belong to --task therapy");
+    }
+    if (!controllers::visit_law(s.controller_name, [](auto) {})) {
+      throw ConfigError("(command line)", "--controller",
+                        "unknown controller '" + s.controller_name + "' (known: " + controllers::law_name_list() + ")");
     }
     if (cli.lcm_url) s.file.telemetry.lcm_url = *cli.lcm_url;
     if (cli.channel_prefix) s.file.telemetry.channel_prefix = *cli.channel_prefix;

@@ -22,13 +22,16 @@
 // update() is noexcept and allocation-free: it runs in the real-time thread.
 
 #include "backdrive/analysis/clock.hpp"
+#include "backdrive/analysis/progressive.hpp"
 #include "backdrive/config/error.hpp"
 #include "backdrive/task_stage.hpp"
+#include "backdrive/telemetry/spsc_ring.hpp"
 #include "backdrive/trajectory/min_jerk.hpp"
 #include "backdrive/types.hpp"
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -73,11 +76,33 @@ struct ExciteSpec {
   void validate() const;
 };
 
+/// The `task: therapy:` map: a therapy session of the clock game under the
+/// progressive algorithm (TherapyTask below; docs/therapy.md).
+///
+///   therapy:
+///     games: 20                 # games (circuits of 2·targets moves) in a session
+///     move_time_s: 3.75         # t_m of a first session (a patient record's own value wins)
+///     aim_stiffness: 215        # k of a first session [N/m] (likewise)
+///     progressive: {t_min_s: 1, t_max_s: 5, k_min: 50, k_max: 400}   # analysis::ProgressiveParams
+///     law: channel              # the law a session runs under unless --controller says otherwise
+struct TherapySpec {
+  static constexpr int kMaxGames = 200;
+  std::string file = "(defaults)";
+  std::string law = "channel";
+  int games = 20;
+  double move_time_s = 3.75;
+  double aim_stiffness = 215.0;
+  analysis::ProgressiveParams progressive{};
+  /// Throws ConfigError(file, "task.therapy.KEY", ...).
+  void validate() const;
+};
+
 struct TaskConfig {
   std::string file = "(defaults)";
-  std::string name = "clock";  // clock | hold | excite
+  std::string name = "clock";  // clock | hold | excite | therapy
   analysis::ClockSpec clock{};
   ExciteSpec excite{};
+  TherapySpec therapy{};
   /// Throws ConfigError(file, "task.name", ...) for an unknown task, and the
   /// excite map's errors when the task is excite.
   void validate() const;
@@ -203,6 +228,7 @@ class ClockTask final : public TaskStage<Dof, TaskDim> {
     moves_done_ = 0;
     finished_ = false;
     have_last_ = false;
+    stopped_ = false;
     present_pending_ = true;
     approach_ = (start_ - centre_).norm() > kApproachTolerance_m;
   }
@@ -244,8 +270,9 @@ class ClockTask final : public TaskStage<Dof, TaskDim> {
   /// The aim stiffness handed to the law with each move [N/m] (NaN: the law's own).
   void set_aim_stiffness(double k) noexcept { aim_stiffness_ = k; }
   double aim_stiffness() const noexcept { return aim_stiffness_; }
-  /// Stop presenting moves: the reference holds the last target (the session is over).
-  void finish() noexcept { stopped_ = true; }
+  /// Present at most `moves` moves of the games (-1: no end); after the last
+  /// one's rest the reference holds its target and stopped() is true.
+  void set_max_moves(std::int64_t moves) noexcept { max_moves_ = moves; }
   bool stopped() const noexcept { return stopped_; }
 
  private:
@@ -362,13 +389,18 @@ class ClockTask final : public TaskStage<Dof, TaskDim> {
         return false;
       }
       case Phase::kResting: {
+        if (stopped_) return false;
         check_reach(in, t, ref);
         const double end = move_.rest_start_s + spec_.dwell_time_s;
-        if (t < end || stopped_) return false;
+        if (t < end) return false;
         last_ = move_;
         have_last_ = true;
         finished_ = true;
         if (move_.counts) ++moves_done_;
+        if (max_moves_ >= 0 && moves_done_ >= max_moves_) {  // the last move: hold its target
+          stopped_ = true;
+          return false;
+        }
         present(move_.counts ? move_.number + 1 : 0, end, ref);
         return true;
       }
@@ -404,6 +436,7 @@ class ClockTask final : public TaskStage<Dof, TaskDim> {
   bool finished_ = false;
   bool have_last_ = false;
   bool stopped_ = false;
+  std::int64_t max_moves_ = -1;
   std::int64_t moves_done_ = 0;
   double t0_ = 0.0;
   Move move_{};
@@ -583,12 +616,151 @@ class ExciteTask final : public TaskStage<Dof, TaskDim> {
   bool announced_ = false;
 };
 
+/// What the therapy task hands to the program between games (off the real-time thread).
+struct GameReport {
+  analysis::GameResult result;
+  double time_s = 0.0;  // task time at the end of the game [s]
+  bool last = false;    // the session's last game
+};
+
+/// A therapy session (000 section III): the clock game (the one ClockTask, its
+/// reference the channel's back wall) scored move by move and adapted game by
+/// game by the performance-based progressive algorithm (analysis/progressive.hpp).
+/// Each tick of a move (once the wall has started, until its rest) is sampled in
+/// the move's slot frame: x = (p − from)·u along the target axis, y the distance
+/// from it, the wall x_wall = (x₀ − from)·u, v_x = ṗ·u, f_x = F_e·u (the force
+/// the hand applies, the estimator's filtered F_e). After each game the new t_m
+/// goes to the clock and the new k to the law (MoveGuidance::aim_stiffness);
+/// the game's result is pushed to games() (an SPSC ring the program drains to
+/// write the patient record) and logged as a game_end event. After `games`
+/// games the reference holds the centre, a session_end event is logged and
+/// done() turns true. update() is noexcept and allocation-free.
+template <int Dof, int TaskDim>
+class TherapyTask final : public TaskStage<Dof, TaskDim> {
+ public:
+  using VecX = Vector<TaskDim>;
+  using Clock = ClockTask<Dof, TaskDim>;
+  using typename TaskStage<Dof, TaskDim>::Input;
+
+  TherapyTask(const analysis::ClockSpec& clock, const TherapySpec& spec)
+      : clock_(clock), spec_(spec), metrics_(spec.progressive), progressive_(spec.progressive), games_(64) {
+    spec_.validate();
+    clock_.set_max_moves(static_cast<std::int64_t>(spec_.games) * clock_.moves_per_game());
+    start_move_time_s_ = spec_.move_time_s;
+    start_aim_stiffness_ = spec_.aim_stiffness;
+  }
+
+  /// Where this session starts (a patient record's t_m and k); before the run.
+  void set_start(double move_time_s, double aim_stiffness) noexcept {
+    start_move_time_s_ = move_time_s;
+    start_aim_stiffness_ = aim_stiffness;
+  }
+
+  void reset(const Input& first) noexcept override {
+    clock_.reset(first);
+    progressive_.reset(start_move_time_s_, start_aim_stiffness_);
+    clock_.set_move_time(progressive_.t_m());
+    clock_.set_aim_stiffness(progressive_.k());
+    tracked_move_ = kNone;
+    last_time_ = first.time_s;
+    done_.store(false, std::memory_order_release);
+    announced_done_ = false;
+  }
+
+  void update(const Input& in, TaskReference<TaskDim>& ref) noexcept override {
+    clock_.update(in, ref);
+    const double dt = in.time_s - last_time_;
+    last_time_ = in.time_s;
+    if (clock_.move_finished() && clock_.last_move().counts && clock_.last_move().number == tracked_move_) {
+      end_move(in, ref);
+    }
+    const ClockMove<TaskDim>& m = clock_.move();
+    if (m.counts && m.number != tracked_move_ && !clock_.stopped()) {
+      tracked_move_ = m.number;
+      metrics_.begin((m.to - m.from).norm());
+      move_k_ = clock_.aim_stiffness();
+    }
+    using Phase = typename ClockMove<TaskDim>::Phase;
+    const bool in_move = m.counts && m.number == tracked_move_ && !clock_.stopped() &&
+                         (m.phase == Phase::kMoving || m.phase == Phase::kHolding);
+    if (in_move && dt > 0.0) sample(in, ref, m, dt);
+    if (clock_.stopped() && !announced_done_) {
+      announced_done_ = true;
+      ref.add_event(TaskEventKind::kSessionEnd, spec_.games, 0.0, 0.0, "the session's games are done");
+      done_.store(true, std::memory_order_release);
+    }
+  }
+  const char* name() const noexcept override { return "therapy"; }
+
+  /// The games' results, in order (the program pops them off the real-time thread).
+  telemetry::SpscRing<GameReport>& games() noexcept { return games_; }
+  /// True once the session's last game is over (any thread).
+  bool done() const noexcept { return done_.load(std::memory_order_acquire); }
+  const Clock& clock() const noexcept { return clock_; }
+  const TherapySpec& spec() const noexcept { return spec_; }
+  double move_time() const noexcept { return progressive_.t_m(); }
+  double aim_stiffness() const noexcept { return progressive_.k(); }
+
+ private:
+  static constexpr std::int64_t kNone = -2;
+
+  void sample(const Input& in, const TaskReference<TaskDim>& ref, const ClockMove<TaskDim>& m, double dt) noexcept {
+    const VecX axis = m.to - m.from;
+    const double l_m = axis.norm();
+    if (!(l_m > 0.0)) return;
+    const VecX u = axis / l_m;
+    const VecX rel = in.task.position - m.from;
+    analysis::MoveSample s;
+    s.dt = dt;
+    s.x = rel.dot(u);
+    s.y = (rel - s.x * u).norm();
+    s.x_wall = (ref.x - m.from).dot(u);
+    s.v_x = in.task.velocity.dot(u);
+    s.f_x = in.force_world.dot(u);  // 000 F_e: the hand on the handle
+    s.initiated = m.initiated;
+    s.wall_moving = m.phase == ClockMove<TaskDim>::Phase::kMoving;
+    metrics_.sample(s);  // a non-finite sample is skipped and counted
+  }
+
+  void end_move(const Input& in, TaskReference<TaskDim>& ref) noexcept {
+    const ClockMove<TaskDim>& last = clock_.last_move();
+    progressive_.add_move(metrics_.finish(std::isfinite(move_k_) ? move_k_ : progressive_.k(), last.reached));
+    tracked_move_ = kNone;
+    if (last.move_in_game != clock_.moves_per_game()) return;
+    GameReport g;
+    g.result = progressive_.end_game();
+    g.time_s = in.time_s;
+    g.last = last.game >= spec_.games;
+    clock_.set_move_time(progressive_.t_m());
+    clock_.set_aim_stiffness(progressive_.k());
+    (void)games_.try_push(g);  // 64 games of room: the program drains it every few ms
+    char text[64];
+    std::snprintf(text, sizeof text, "game %d: t_m %.3f s, k %.1f N/m", g.result.game, g.result.t_m_after,
+                  g.result.k_after);
+    ref.add_event(TaskEventKind::kGameEnd, g.result.game, g.result.t_m_after, g.result.k_after, text);
+  }
+
+  Clock clock_;
+  TherapySpec spec_;
+  analysis::MoveMetrics metrics_;
+  analysis::ProgressiveAlgorithm progressive_;
+  telemetry::SpscRing<GameReport> games_;
+  double start_move_time_s_ = 0.0;
+  double start_aim_stiffness_ = 0.0;
+  std::int64_t tracked_move_ = kNone;
+  double move_k_ = 0.0;
+  double last_time_ = 0.0;
+  std::atomic<bool> done_{false};
+  bool announced_done_ = false;
+};
+
 /// The task stage `cfg.name` names.
 template <int Dof, int TaskDim>
 std::unique_ptr<TaskStage<Dof, TaskDim>> make_task(const TaskConfig& cfg) {
   cfg.validate();
   if (cfg.name == "hold") return std::make_unique<HoldTask<Dof, TaskDim>>();
   if (cfg.name == "excite") return std::make_unique<ExciteTask<Dof, TaskDim>>(cfg.excite);
+  if (cfg.name == "therapy") return std::make_unique<TherapyTask<Dof, TaskDim>>(cfg.clock, cfg.therapy);
   return std::make_unique<ClockTask<Dof, TaskDim>>(cfg.clock);
 }
 

@@ -11,7 +11,10 @@
 //                  rest_stiffness [50], rest_damping [5], rest_position [handle at start]
 //   patient:       strength_N [30], onset_delay_s [0.2], movement_duration_s [1.5],
 //                  drift_m [0], tremor_amplitude_N [0], tremor_frequency_hz [5],
-//                  stiffness [400], damping [30], force_noise_std_N [0]
+//                  stiffness [400], damping [30], force_noise_std_N [0],
+//                  recovery: {rate [0], session [1], and the recovered strength_N, onset_delay_s,
+//                  movement_duration_s, drift_m, tremor_amplitude_N [each: no change]}
+//                  (a parameter p of session n: p + (p_recovered − p)·(1 − (1 − rate)^(n − 1)))
 //   scripted_hand: stiffness [20000], damping [200], and either
 //                  waypoints: [[t, x..], ...] or sine: {center, amplitude, frequency_hz, phase_rad}
 
@@ -133,7 +136,9 @@ std::unique_ptr<Environment<TaskDim>> make_environment(const SimConfig& cfg) {
   }
   if (type == "patient") {
     detail::EnvFields f(cfg, {"strength_N", "onset_delay_s", "movement_duration_s", "drift_m", "tremor_amplitude_N",
-                              "tremor_frequency_hz", "stiffness", "damping", "force_noise_std_N"});
+                              "tremor_frequency_hz", "stiffness", "damping", "force_noise_std_N", "recovery.rate",
+                              "recovery.session", "recovery.strength_N", "recovery.onset_delay_s",
+                              "recovery.movement_duration_s", "recovery.drift_m", "recovery.tremor_amplitude_N"});
     typename ActivePatient<TaskDim>::Params p;
     p.strength_N = f.scalar("strength_N", p.strength_N, 0.0);
     p.onset_delay_s = f.scalar("onset_delay_s", p.onset_delay_s, 0.0);
@@ -144,6 +149,23 @@ std::unique_ptr<Environment<TaskDim>> make_environment(const SimConfig& cfg) {
     p.stiffness = f.scalar("stiffness", p.stiffness, 0.0);
     p.damping = f.scalar("damping", p.damping, 0.0);
     p.force_noise_std_N = f.scalar("force_noise_std_N", p.force_noise_std_N, 0.0);
+    // Recovery from session to session: each parameter moves from its value above
+    // (the first session) toward the recovered value by the share
+    // r = 1 − (1 − rate)^(session − 1) of the way (rate 0: no recovery).
+    const double rate = f.scalar("recovery.rate", 0.0, 0.0);
+    if (rate > 1.0) f.fail("recovery.rate", "expected a share per session in [0, 1]");
+    const double session = f.scalar("recovery.session", 1.0, 1.0);
+    if (session != std::floor(session) || session > 1e6) f.fail("recovery.session", "expected a session number 1, 2, ...");
+    const double r = 1.0 - std::pow(1.0 - rate, session - 1.0);
+    const auto recover = [&](const char* key, double first, double lo, bool lo_open) {
+      const double recovered = f.scalar(std::string("recovery.") + key, first, lo, lo_open);
+      return first + (recovered - first) * r;
+    };
+    p.strength_N = recover("strength_N", p.strength_N, 0.0, false);
+    p.onset_delay_s = recover("onset_delay_s", p.onset_delay_s, 0.0, false);
+    p.movement_duration_s = recover("movement_duration_s", p.movement_duration_s, 0.0, true);
+    p.drift_m = recover("drift_m", p.drift_m, -HUGE_VAL, false);
+    p.tremor_amplitude_N = recover("tremor_amplitude_N", p.tremor_amplitude_N, 0.0, false);
     return std::make_unique<ActivePatient<TaskDim>>(p);
   }
   if (type == "scripted_hand") {
