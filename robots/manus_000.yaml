@@ -111,6 +111,12 @@ controller:
     rolloff_hz: 150
     integral_limit_N: [10, 10]
     gravity_compensation: true
+  channel:                    # 000 eq. (8)-(10): the back-wall minimum-jerk channel (docs/controllers/channel.md)
+    aim_stiffness: 200          # k [N/m] across the axis and past the target (000 Fig. 5: ~215 -> ~155 N/m);
+                                # the progressive algorithm's k, when the task gives one, replaces it
+    back_wall_stiffness: 1000   # k_bw [N/m], constant (000): a passive arm trails the wall by < 1 cm
+    damping: 20                 # b [N·s/m]
+    gravity_compensation: true
   passivity:
     controller: false             # observe only: simple impedance on MANUS is passive
     max_damping: 500

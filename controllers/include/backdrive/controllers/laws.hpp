@@ -4,6 +4,7 @@
 // loader, the tools' --help and the tests all read this list. A new law adds
 // its tag here and nowhere else.
 
+#include "backdrive/controllers/channel.hpp"
 #include "backdrive/controllers/force_feedback_impedance.hpp"
 #include "backdrive/controllers/natural_admittance.hpp"
 #include "backdrive/controllers/simple_impedance.hpp"
@@ -14,7 +15,7 @@
 
 namespace backdrive::controllers {
 
-using Laws = std::tuple<SimpleImpedanceLaw, JointImpedanceLaw, ForceFeedbackLaw, NaturalAdmittanceLaw>;
+using Laws = std::tuple<SimpleImpedanceLaw, JointImpedanceLaw, ForceFeedbackLaw, NaturalAdmittanceLaw, ChannelLaw>;
 
 struct LawInfo {
   const char* name;
