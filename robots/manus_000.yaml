@@ -88,6 +88,17 @@ task:                                  # the task stage (docs/runtime.md)
     order: clockwise        # P3..P9 in 45-degree steps, seen from above
     move_time_s: 1.5        # minimum-jerk movement time
     dwell_time_s: 1.0
+    # The game (000 section III; docs/therapy.md): the reference (the channel's
+    # back wall) waits until the hand moves along the target axis faster than
+    # 40 % of the minimum-jerk peak speed (IMT's threshold) or 0.5 s pass.
+    initiation_speed_fraction: 0.4
+    initiation_timeout_s: 0.5
+    hit_radius_m: 0.01
+  therapy:                  # --task therapy --patient FILE (docs/therapy.md)
+    games: 20
+    move_time_s: 3.75       # a new patient's first t_m and k (000 Fig. 5's first session)
+    aim_stiffness: 215
+    law: channel
 # Interaction laws (controllers/, docs/controllers/*.md). `name` is the law
 # backdrive-run uses by default; each map holds one law's Params by field name.
 controller:

@@ -125,6 +125,8 @@ Result run_colgate(const Options&);
 Result run_nac(const Options&);
 Result run_manus_stiffness(const Options&);
 Result run_manus_backdrive(const Options&);
+Result run_channel(const Options&);
+Result run_fig5(const Options&);
 
 void write_svg(const Plot& plot, const std::filesystem::path& file);
 

@@ -40,6 +40,12 @@ const std::vector<Experiment>& registry() {
       {"manus-backdrive", "000's MIT-MANUS moved by a hand under zero impedance: endpoint inertia, Coulomb friction "
                           "and viscous damping identified from the hand's force and the motion (000 §II.A)",
        &run_manus_backdrive},
+      {"channel", "000's MIT-MANUS in the back-wall minimum-jerk channel: a passive arm carried by the wall, a "
+                  "capable patient ahead of it with no axial force between wall and target (000 eq. 8-10)",
+       &run_channel},
+      {"fig5", "six weeks of therapy (18 sessions of 20 games) on 000's MIT-MANUS for a recovering and a steady "
+               "simulated patient: the progressive algorithm lowers t_m and k as the patient improves (000 Fig. 5)",
+       &run_fig5},
   };
   return list;
 }

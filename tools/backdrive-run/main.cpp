@@ -271,7 +271,7 @@ int run_robot(const M& model, Setup& s, const CliOptions& cli) {
     if (lo.duration_s > 0) {
       std::snprintf(duration, sizeof(duration), "%g s", lo.duration_s);
     } else {
-      std::snprintf(duration, sizeof(duration), "until Ctrl-C");
+      std::snprintf(duration, sizeof(duration), "%s", s.file.task.name == "therapy" ? "until the games are done" : "until Ctrl-C");
     }
     std::printf("backdrive-run: %s (%s), controller %s, task %s, %s clock, %s\n", s.file.info.name.c_str(),
                 s.file.info.type.c_str(), s.controller_name.c_str(), s.file.task.name.c_str(),
