@@ -25,15 +25,6 @@ namespace {
 namespace fs = std::filesystem;
 using test::run_process;
 
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    char t[] = "/tmp/bd_therapy_XXXXXX";
-    path = mkdtemp(t);
-  }
-  ~TempDir() { fs::remove_all(path); }
-};
-
 std::vector<std::string> session(const fs::path& record, int games, const std::vector<std::string>& extra = {}) {
   std::vector<std::string> a = {test::backdrive_run(), "--config", test::source_path("robots/manus_000.yaml"),
                                 "--task", "therapy", "--patient", record.string(), "--games", std::to_string(games),
@@ -43,7 +34,7 @@ std::vector<std::string> session(const fs::path& record, int games, const std::v
 }
 
 TEST(TherapySession, TwoGamesWriteTheRecordTheLogTheReportAndTheNextSessionGoesOn) {
-  TempDir dir;
+  test::ScratchDir dir("therapy_session");
   const fs::path record = dir.path / "patient.json";
   const fs::path log = dir.path / "s1.lcmlog";
   const auto r = run_process(session(record, 2, {"--log", log.string()}));
@@ -99,7 +90,7 @@ TEST(TherapySession, TwoGamesWriteTheRecordTheLogTheReportAndTheNextSessionGoesO
 }
 
 TEST(TherapySession, SigkillMidSessionLeavesARecordWithEveryCompletedGame) {
-  TempDir dir;
+  test::ScratchDir dir("therapy_session");
   const fs::path record = dir.path / "patient.json";
   std::size_t games_seen_before_kill = 0;
   const auto r = run_process(session(record, 20), 0.0, SIGKILL, [&](pid_t pid) {
@@ -143,7 +134,7 @@ TEST(TherapySession, SigkillMidSessionLeavesARecordWithEveryCompletedGame) {
 }
 
 TEST(TherapySession, ACorruptRecordIsRefusedAndLeftAsItWas) {
-  TempDir dir;
+  test::ScratchDir dir("therapy_session");
   const fs::path record = dir.path / "patient.json";
   const std::string garbage = "{\"format\": \"backdrive-patient-record\", \"version\": 1, \"patient_id\": ";
   std::ofstream(record) << garbage;

@@ -11,6 +11,8 @@
 #include "backdrive/runtime/patient_record.hpp"
 
 #include <gtest/gtest.h>
+
+#include "process.hpp"
 #include <nlohmann/json.hpp>
 
 #include <poll.h>
@@ -41,26 +43,8 @@ using backdrive::ConfigError;
 using namespace backdrive::runtime;
 using json = nlohmann::ordered_json;
 
-/// A fresh folder under /tmp (mkdtemp), removed with everything in it.
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    char tmpl[] = "/tmp/bd_patient_record_XXXXXX";
-    if (::mkdtemp(tmpl) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path = tmpl;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using backdrive::test::slurp;
 
 void spit(const fs::path& p, const std::string& text) {
   std::ofstream out(p, std::ios::binary | std::ios::trunc);
@@ -138,7 +122,7 @@ void expect_same_game(const GameEntry& a, const GameEntry& b, const std::string&
 }
 
 TEST(PatientRecord, RoundTripKeepsEveryFieldExactly) {
-  TempDir dir;
+  backdrive::test::ScratchDir dir("patient_record");
   const fs::path path = dir.path / "P-0042.json";
   const PatientRecord a = sample_record();
   save_patient_record(path, a);
@@ -175,7 +159,7 @@ TEST(PatientRecord, RoundTripKeepsEveryFieldExactly) {
 }
 
 TEST(PatientRecord, CreateRefusesToOverwriteAndAMissingFileIsToldApart) {
-  TempDir dir;
+  backdrive::test::ScratchDir dir("patient_record");
   const fs::path path = dir.path / "new.json";
   EXPECT_FALSE(patient_record_exists(path));
   try {
@@ -231,7 +215,7 @@ std::string edit(const std::string& text, const std::function<void(json&)>& f) {
 }
 
 TEST(PatientRecord, EveryKindOfCorruptionIsRefusedNamingTheFileAndTheField) {
-  TempDir dir;
+  backdrive::test::ScratchDir dir("patient_record");
   const fs::path good_path = dir.path / "good.json";
   save_patient_record(good_path, sample_record());
   const std::string good = slurp(good_path);
@@ -322,7 +306,7 @@ TEST(PatientRecord, EveryKindOfCorruptionIsRefusedNamingTheFileAndTheField) {
 }
 
 TEST(PatientRecord, NotJsonNamesTheByteOffsetOfTheParseError) {
-  TempDir dir;
+  backdrive::test::ScratchDir dir("patient_record");
   const fs::path path = dir.path / "p.json";
   spit(path, "{\"format\": \"backdrive-patient-record\", \"version\": 1,,}");
   try {
@@ -342,7 +326,7 @@ TEST(PatientRecord, NotJsonNamesTheByteOffsetOfTheParseError) {
 }
 
 TEST(PatientRecord, SaveRefusesWhatLoadWouldRefuseAndLeavesTheOldRecord) {
-  TempDir dir;
+  backdrive::test::ScratchDir dir("patient_record");
   const fs::path path = dir.path / "p.json";
   PatientRecord r = sample_record();
   save_patient_record(path, r);
@@ -377,7 +361,7 @@ TEST(PatientRecord, SaveRefusesWhatLoadWouldRefuseAndLeavesTheOldRecord) {
 }
 
 TEST(PatientRecord, SaveKeepsTheModeOfTheRecordItReplaces) {
-  TempDir dir;
+  backdrive::test::ScratchDir dir("patient_record");
   const fs::path path = dir.path / "p.json";
   save_patient_record(path, sample_record());
   ASSERT_EQ(::chmod(path.c_str(), 0640), 0);
@@ -388,7 +372,7 @@ TEST(PatientRecord, SaveKeepsTheModeOfTheRecordItReplaces) {
 }
 
 TEST(PatientRecord, AFailedWriteRemovesItsTemporaryFileAndSaysWhy) {
-  TempDir dir;
+  backdrive::test::ScratchDir dir("patient_record");
   const fs::path path = dir.path / "p.json";
   save_patient_record(path, create_patient_record(dir.path / "small.json", "P-1", 2.0, 100.0));
   const std::string before = slurp(path);
@@ -460,7 +444,7 @@ TEST(PatientRecord, AFailedWriteRemovesItsTemporaryFileAndSaysWhy) {
 }
 
 TEST(PatientRecord, SigkillAtRandomMomentsLeavesAWholePrefixOfTheGames) {
-  TempDir dir;
+  backdrive::test::ScratchDir dir("patient_record");
   const fs::path path = dir.path / "p.json";
   (void)create_patient_record(path, "P-KILL", 3.75, 215.0);
   std::mt19937 rng(20240502);

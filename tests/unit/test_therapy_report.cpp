@@ -12,6 +12,8 @@
 
 #include <gtest/gtest.h>
 
+#include "process.hpp"
+
 #include <stdlib.h>
 #include <unistd.h>
 
@@ -30,25 +32,7 @@ using namespace backdrive::runtime;
 using backdrive::tools::GnuplotError;
 using backdrive::tools::ReportError;
 
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    char tmpl[] = "/tmp/bd_therapy_report_XXXXXX";
-    if (::mkdtemp(tmpl) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path = tmpl;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using backdrive::test::slurp;
 
 /// A session like 000 Fig. 5's first one: t_m from 3.75 s and k from 215 N/m
 /// down, the scores climbing; game 12-14 slower (t_m up), aiming better (k down).
@@ -118,7 +102,7 @@ std::uint32_t be32(const std::string& b, std::size_t at) {
 }
 
 TEST(TherapyReport, CsvHasOneRowPerGameWithTheRecordsNumbers) {
-  TempDir dir;
+  backdrive::test::ScratchDir dir("therapy_report");
   const PatientRecord r = synthetic_record(1, 20);
   const fs::path csv = dir.path / "session-1.csv";
   backdrive::tools::write_session_csv(r, 1, csv);
@@ -161,7 +145,7 @@ TEST(TherapyReport, CsvHasOneRowPerGameWithTheRecordsNumbers) {
 }
 
 TEST(TherapyReport, PageIsAPngOfPlausibleSize) {
-  TempDir dir;
+  backdrive::test::ScratchDir dir("therapy_report");
   const PatientRecord r = synthetic_record(3, 20);
   const fs::path png = dir.path / "session-3.png";
   backdrive::tools::write_session_report(r, 3, png);
@@ -179,7 +163,7 @@ TEST(TherapyReport, PageIsAPngOfPlausibleSize) {
 }
 
 TEST(TherapyReport, SvgHoldsTheTitlesTheBarsAndTheirValues) {
-  TempDir dir;
+  backdrive::test::ScratchDir dir("therapy_report");
   const PatientRecord r = synthetic_record(3, 20);
   const fs::path svg = dir.path / "session-2.svg";
   backdrive::tools::write_session_report(r, 2, svg);
@@ -202,7 +186,7 @@ TEST(TherapyReport, SvgHoldsTheTitlesTheBarsAndTheirValues) {
 }
 
 TEST(TherapyReport, AShortSessionShowsTheBarsItHasAndOneSessionNoFigureAcross) {
-  TempDir dir;
+  backdrive::test::ScratchDir dir("therapy_report");
   const PatientRecord r = synthetic_record(1, 12);
   const fs::path svg = dir.path / "short.svg";
   backdrive::tools::write_session_report(r, 1, svg);
@@ -229,7 +213,7 @@ TEST(TherapyReport, AShortSessionShowsTheBarsItHasAndOneSessionNoFigureAcross) {
 }
 
 TEST(TherapyReport, BadRequestsAreRefusedClearly) {
-  TempDir dir;
+  backdrive::test::ScratchDir dir("therapy_report");
   const PatientRecord r = synthetic_record(2, 20);
   for (const char* name : {"report.jpg", "report", "report.pdf"}) {
     try {
@@ -251,7 +235,7 @@ TEST(TherapyReport, BadRequestsAreRefusedClearly) {
 }
 
 TEST(Gnuplot, AMissingGnuplotAndAFailingScriptAreToldApart) {
-  TempDir dir;
+  backdrive::test::ScratchDir dir("therapy_report");
   const fs::path out = dir.path / "x.png";
   const std::string script = backdrive::tools::gnuplot_terminal(out, 200, 100);
   {
