@@ -76,7 +76,8 @@ TEST(TherapySession, TwoGamesWriteTheRecordTheLogTheReportAndTheNextSessionGoesO
   EXPECT_EQ(move_starts, 32);
   EXPECT_EQ(game_ends, 2);
   EXPECT_EQ(session_ends, 1);
-  EXPECT_EQ(initiations + timeouts, 32) << "each move's wall starts by an initiation or a timeout";
+  EXPECT_GE(initiations + timeouts, 32) << "each move's wall starts by an initiation or a timeout";
+  EXPECT_GT(initiations, 16) << "the simulated patient starts most moves by itself (some just after the timeout)";
 
   // Session 2 continues from the record.
   const auto r2 = run_process(session(record, 1));

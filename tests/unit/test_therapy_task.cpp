@@ -123,6 +123,39 @@ TEST(ClockGame, TheLastMoveHoldsItsTargetAndNoMoreArePresented) {
   EXPECT_NEAR((last.x - task.point(2)).norm(), 0.0, 1e-12) << "the third move goes out to P3 and stays";
 }
 
+TEST(ClockGame, APatientWhoStartsJustAfterTheTimeoutStillInitiatedIt) {
+  analysis::ClockSpec c = game_clock();
+  c.initiation_timeout_s = 0.2;
+  runtime::ClockTask<2, 2> task(c);
+  const Vector2 p1(0.0, 0.5), p2(0.0, 0.36);
+  MinJerkTrajectory<2> path(p1, p2, 0.3, 1.0);  // ahead of the 2 s wall once it moves
+  const Logged log = drive(task, 1.0, [&](double t, const TaskReference<2>&, Input& in) {
+    const auto s = path.sample(t);
+    in.task.position = s.position;
+    in.task.velocity = s.velocity;
+  });
+  ASSERT_EQ(count(log, TaskEventKind::kTimeout), 1);
+  ASSERT_EQ(count(log, TaskEventKind::kInitiation), 1);
+  EXPECT_TRUE(task.move().initiated);
+  EXPECT_NEAR(task.move().wall_start_s, 0.2, 1e-9) << "the wall started on the timeout";
+}
+
+TEST(ClockGame, AHandPushedByTheWallDidNotInitiate) {
+  analysis::ClockSpec c = game_clock();
+  c.initiation_timeout_s = 0.2;
+  runtime::ClockTask<2, 2> task(c);
+  // The hand 1 cm behind the wall, carried at its speed (faster than the threshold mid-move).
+  const Logged log = drive(task, 2.0, [](double, const TaskReference<2>& prev, Input& in) {
+    if (!prev.move.active) return;
+    const Vector2 u = (prev.move.to - prev.move.from).normalized();
+    const double x_wall = (prev.x - prev.move.from).dot(u);
+    in.task.position = prev.move.from + std::max(0.0, x_wall - 0.01) * u;
+    in.task.velocity = prev.xd;
+  });
+  EXPECT_EQ(count(log, TaskEventKind::kInitiation), 0);
+  EXPECT_FALSE(task.move().initiated);
+}
+
 runtime::TherapySpec short_session(int games) {
   runtime::TherapySpec s;
   s.games = games;

@@ -336,6 +336,28 @@ class ClockTask final : public TaskStage<Dof, TaskDim> {
     }
   }
 
+  /// A patient who starts the move by itself just after the wait timed out
+  /// (the hand faster than the threshold along the axis while at or ahead of
+  /// the wall, so not pushed by it) did initiate: the scores count it (the
+  /// wall had already started on the timeout).
+  void check_late_initiation(const Input& in, double t, TaskReference<TaskDim>& ref) noexcept {
+    if (move_.initiated || !move_.counts || spec_.initiation_speed_fraction <= 0.0) return;
+    if (!in.task.position.allFinite() || !in.task.velocity.allFinite()) return;
+    const VecX axis = move_.to - move_.from;
+    const double l_m = axis.norm();
+    if (!(l_m > 0.0)) return;
+    const double speed = in.task.velocity.dot(axis) / l_m;
+    const double threshold = spec_.initiation_speed_fraction * 1.875 * l_m / move_.move_time_s;
+    const double x_hand = (in.task.position - move_.from).dot(axis) / l_m;
+    const double x_wall = (traj_.sample(t).position - move_.from).dot(axis) / l_m;
+    if (speed > threshold && x_hand >= x_wall) {
+      move_.initiated = true;
+      char text[48];
+      std::snprintf(text, sizeof text, "P%d (after the timeout)", move_.to_index + 1);
+      ref.add_event(TaskEventKind::kInitiation, move_.to_index + 1, t - move_.presented_s, speed, text);
+    }
+  }
+
   /// One transition of the move's state, if its condition holds at time t.
   bool advance(const Input& in, double t, TaskReference<TaskDim>& ref) noexcept {
     switch (move_.phase) {
@@ -362,6 +384,7 @@ class ClockTask final : public TaskStage<Dof, TaskDim> {
       }
       case Phase::kMoving: {
         check_reach(in, t, ref);
+        check_late_initiation(in, t, ref);
         const double arrive = move_.wall_start_s + move_.move_time_s;
         if (t < arrive) return false;
         if (spec_.reach_timeout_s <= 0.0 || move_.reached || !move_.counts) {
