@@ -14,6 +14,7 @@
 #include "backdrive/config/yaml_section.hpp"
 #include "backdrive/runtime/patient_record.hpp"
 #include "experiments.hpp"
+#include "text_file.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -64,18 +65,11 @@ struct PatientSetup {
 const PatientSetup kRecovering{"recovering", 4.1, 0.0167, 0.10, 2.3, 0.0095};
 const PatientSetup kSteady{"steady", 4.1, 0.0167, 0.0, 4.1, 0.0167};
 
-std::string read_all(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 /// The robot file of one patient: manus_000.yaml with its sim patient and the
 /// therapy game (telemetry stays off the bus: nothing leaves the process).
 void write_patient_robot(const fs::path& robots_dir, const fs::path& dir, const PatientSetup& p) {
   const fs::path src = robots_dir / "manus_000.yaml";
-  YAML::Node doc = config::parse_yaml_document(read_all(src), src.string());
+  YAML::Node doc = config::load_yaml_document(src);
   char env[512];
   std::snprintf(env, sizeof env,
                 "{type: patient, strength_N: 15, onset_delay_s: 0.3, movement_duration_s: %.6g, drift_m: %.6g, "
@@ -139,7 +133,7 @@ Course run_course(const fs::path& dir, const PatientSetup& p, std::uint64_t seed
     if (rc == 6) ++c.safe_mode_sessions;
     if (rc != 0 && rc != 6) {
       c.error = p.name + " session " + std::to_string(s) + ": backdrive-run exit " + std::to_string(rc) + ": " +
-                read_all(out.string() + ".err");
+                tools::read_text_file(out.string() + ".err");
       return c;
     }
     const runtime::PatientRecord r = runtime::load_patient_record(record);

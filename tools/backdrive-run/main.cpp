@@ -36,6 +36,7 @@
 #include "backdrive/runtime/patient_record.hpp"
 #include "backdrive/runtime/system.hpp"
 #include "backdrive/telemetry/publisher.hpp"
+#include "text_file.hpp"
 #include "therapy_report.hpp"
 
 #include <CLI/CLI.hpp>
@@ -43,11 +44,9 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <variant>
@@ -87,13 +86,6 @@ fs::path default_config() {
     if (fs::exists(p)) return p;
   }
   return rel;
-}
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
 }
 
 double us(std::int64_t ns) { return 1e-3 * static_cast<double>(ns); }
@@ -255,12 +247,12 @@ int run_robot(const M& model, Setup& s, const CliOptions& cli) {
   cm.utime = lo.clock == runtime::ClockMode::kFast ? 0 : (runtime::monotonic_ns() + runtime::realtime_offset_ns()) / 1000;
   cm.version = kVersion;
   cm.config_file = s.config.string();
-  cm.config_text = read_text(s.config);
+  cm.config_text = tools::read_text_file(s.config);
   cm.options_json = options.dump();
   const fs::path yaml_dir = fs::absolute(s.config).parent_path();
   for (const fs::path& f : s.file.info.files) {
     cm.file_names.push_back(fs::absolute(f).lexically_relative(yaml_dir).generic_string());
-    cm.file_texts.push_back(read_text(f));
+    cm.file_texts.push_back(tools::read_text_file(f));
   }
   publisher.publish_config(cm);
   publisher.start();

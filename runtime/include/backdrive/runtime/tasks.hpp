@@ -227,7 +227,6 @@ class ClockTask final : public TaskStage<Dof, TaskDim> {
     t0_ = first.time_s;
     moves_done_ = 0;
     finished_ = false;
-    have_last_ = false;
     stopped_ = false;
     present_pending_ = true;
     approach_ = (start_ - centre_).norm() > kApproachTolerance_m;
@@ -417,7 +416,6 @@ class ClockTask final : public TaskStage<Dof, TaskDim> {
         const double end = move_.rest_start_s + spec_.dwell_time_s;
         if (t < end) return false;
         last_ = move_;
-        have_last_ = true;
         finished_ = true;
         if (move_.counts) ++moves_done_;
         if (max_moves_ >= 0 && moves_done_ >= max_moves_) {  // the last move: hold its target
@@ -457,7 +455,6 @@ class ClockTask final : public TaskStage<Dof, TaskDim> {
   bool approach_ = false;
   bool present_pending_ = true;
   bool finished_ = false;
-  bool have_last_ = false;
   bool stopped_ = false;
   std::int64_t max_moves_ = -1;
   std::int64_t moves_done_ = 0;
