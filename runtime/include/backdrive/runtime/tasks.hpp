@@ -335,6 +335,17 @@ class ClockTask final : public TaskStage<Dof, TaskDim> {
     }
   }
 
+  /// The hand's speed along the move's target axis [m/s] (0 for no axis or a non-finite velocity).
+  double axial_speed(const Input& in) const noexcept {
+    const VecX axis = move_.to - move_.from;
+    const double l_m = axis.norm();
+    return l_m > 0.0 && in.task.velocity.allFinite() ? in.task.velocity.dot(axis) / l_m : 0.0;
+  }
+  /// The initiation threshold: initiation_speed_fraction of the minimum-jerk peak speed 1.875·l_m/t_m.
+  double initiation_threshold() const noexcept {
+    return spec_.initiation_speed_fraction * 1.875 * (move_.to - move_.from).norm() / move_.move_time_s;
+  }
+
   /// A patient who starts the move by itself just after the wait timed out
   /// (the hand faster than the threshold along the axis while at or ahead of
   /// the wall, so not pushed by it) did initiate: the scores count it (the
@@ -345,11 +356,10 @@ class ClockTask final : public TaskStage<Dof, TaskDim> {
     const VecX axis = move_.to - move_.from;
     const double l_m = axis.norm();
     if (!(l_m > 0.0)) return;
-    const double speed = in.task.velocity.dot(axis) / l_m;
-    const double threshold = spec_.initiation_speed_fraction * 1.875 * l_m / move_.move_time_s;
+    const double speed = axial_speed(in);
     const double x_hand = (in.task.position - move_.from).dot(axis) / l_m;
     const double x_wall = (traj_.sample(t).position - move_.from).dot(axis) / l_m;
-    if (speed > threshold && x_hand >= x_wall) {
+    if (speed > initiation_threshold() && x_hand >= x_wall) {
       move_.initiated = true;
       char text[48];
       std::snprintf(text, sizeof text, "P%d (after the timeout)", move_.to_index + 1);
@@ -361,13 +371,10 @@ class ClockTask final : public TaskStage<Dof, TaskDim> {
   bool advance(const Input& in, double t, TaskReference<TaskDim>& ref) noexcept {
     switch (move_.phase) {
       case Phase::kWaiting: {
-        const VecX axis = move_.to - move_.from;
-        const double l_m = axis.norm();
-        const double speed = l_m > 0.0 && in.task.velocity.allFinite() ? in.task.velocity.dot(axis) / l_m : 0.0;
-        const double threshold = spec_.initiation_speed_fraction * 1.875 * l_m / move_.move_time_s;
+        const double speed = axial_speed(in);
         char text[24];
         std::snprintf(text, sizeof text, "P%d", move_.to_index + 1);
-        if (speed > threshold) {
+        if (speed > initiation_threshold()) {
           move_.initiated = true;
           ref.add_event(TaskEventKind::kInitiation, move_.to_index + 1, t - move_.presented_s, speed, text);
           start_wall(t);
