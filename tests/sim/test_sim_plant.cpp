@@ -291,4 +291,27 @@ TEST(SimPlant, NoEndStopsByDefault) {
   EXPECT_LT(plant.state().position(0), -0.5);  // falls through: stops are opt-in
 }
 
+TEST(SimPlant, PlantFrictionIsTheDocumentedLaw) {
+  // f_p = friction_scale·friction + b_extra·q̇ + (c_extra + s_extra·exp(−(q̇/v_s)²))·tanh(q̇/v_c),
+  // against std::tanh and std::exp, on both sides of where the Stribeck term is skipped (u² >= 690)
+  simtest::Slider m;
+  PlantParams<1> p;
+  p.friction_scale = 0.8;
+  p.extra_viscous << 0.3;
+  p.extra_coulomb << 0.4;
+  p.extra_stribeck << 0.12;
+  p.coulomb_velocity_scale = 1e-3;
+  p.stribeck_velocity = 0.05;
+  Plant<simtest::Slider> plant(m, p);
+  for (double v = -3.0; v <= 3.0; v += 1e-3) {
+    const Vector1 qd = Vector1::Constant(v);
+    const double model = m.coulomb * std::tanh(v / m.v_smooth) + m.viscous * v;
+    const double u = v / p.stribeck_velocity;
+    const double expected =
+        0.8 * model + 0.3 * v + (0.4 + 0.12 * std::exp(-u * u)) * std::tanh(v / p.coulomb_velocity_scale);
+    EXPECT_NEAR(plant.plant_friction(Vector1::Zero(), qd)(0), expected, 1e-15) << v;
+    EXPECT_GE(v * plant.plant_friction(Vector1::Zero(), qd)(0), 0.0) << v;
+  }
+}
+
 }  // namespace

@@ -215,10 +215,25 @@ void expect_terms_match(const M& m, const Vector<M::kTaskDim>& x, std::uint64_t 
     const auto hk = robots::ModelTerms<M>::kinematics(m, q);
     EXPECT_LT((hk.jacobian - jacobian(m, q)).norm(), 1e-12);
     EXPECT_LT((hk.position - forward_kinematics(m, q)).norm(), 1e-12);
+    if constexpr (robots::HasAnchoredModelTerms<M>) {
+      // anchored at a pose an RK4 stage away (h·|q̇| ~ 1e-4), at one just inside
+      // the series' 0.01 rad, one outside it (std::sin/cos again), and at q itself
+      for (const double step : {0.0, 1e-4, 0.0099, 0.02, 0.5}) {
+        Vector<M::kDof> q_anchor = q;
+        for (int i = 0; i < M::kDof; ++i) q_anchor(i) -= step * (i % 2 == 0 ? 1.0 : -0.7);
+        const auto a = robots::ModelTerms<M>::compute(m, q, qd, robots::ModelTerms<M>::anchor(m, q_anchor));
+        EXPECT_LT((a.mass_matrix - t.mass_matrix).norm(), 1e-14 * s) << step;
+        EXPECT_LT((a.coriolis - t.coriolis).norm(), 1e-14 * s * (1.0 + qd.squaredNorm())) << step;
+        EXPECT_LT((a.gravity - t.gravity).norm(), 1e-14 * (1.0 + t.gravity.norm())) << step;
+        EXPECT_LT((a.jacobian - t.jacobian).norm(), 1e-15) << step;
+        EXPECT_LT((a.position - t.position).norm(), 1e-15) << step;
+      }
+    }
   }
 }
 
 TEST(SimRobots, FiveBarCombinedTermsMatchTheModel) {
+  static_assert(robots::HasAnchoredModelTerms<robots::FiveBar>);  // the plant's stages share the sin/cos
   expect_terms_match(robots::load_five_bar(robot_file("manus.yaml")), Vector2(0.05, 0.55), 3);
   // also with gravity in the plane (a tilted table)
   auto m = robots::load_five_bar(robot_file("manus.yaml"));

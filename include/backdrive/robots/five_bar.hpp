@@ -280,20 +280,60 @@ inline void parallelogram_handle(const FiveBar& m, double c1, double s1, double 
   if (jacobian != nullptr) *jacobian << -a0 * s1, -rh.y(), a0 * c1, rh.x();
 }
 
-/// Every term at q from one sin/cos pair per joint.
-inline ParallelogramTerms parallelogram_terms(const FiveBar& m, const Vector2& q) noexcept {
+/// cos and sin of both joints' absolute angles θ_i = q_i + offset_i, at q.
+struct JointTrig {
+  Vector2 q = Vector2::Zero();
+  double c1 = 1.0, s1 = 0.0, c2 = 1.0, s2 = 0.0;
+};
+inline JointTrig joint_trig(const FiveBar& m, const Vector2& q) noexcept {
   const Vector2 theta = q + m.proximal_offset;
-  const double c1 = std::cos(theta[0]), s1 = std::sin(theta[0]);
-  const double c2 = std::cos(theta[1]), s2 = std::sin(theta[1]);
+  return {q, std::cos(theta[0]), std::sin(theta[0]), std::cos(theta[1]), std::sin(theta[1])};
+}
+/// cos and sin of α + d from those of α (c0, s0): the angle-sum identity with
+/// cos d and sin d from their Taylor series, which for |d| <= 0.01 rad leave
+/// out terms below 3e-24 (exact to double rounding); a larger d calls std::cos/sin.
+inline void turn_by(double c0, double s0, double alpha_plus_d, double d, double* c, double* s) noexcept {
+  if (!(std::abs(d) <= 0.01)) {
+    *c = std::cos(alpha_plus_d);
+    *s = std::sin(alpha_plus_d);
+    return;
+  }
+  // Horner forms with the factorials' reciprocals (multiplications: no division on this path)
+  constexpr double k3 = 1.0 / 6.0, k5 = 1.0 / 120.0, k7 = 1.0 / 5040.0;
+  constexpr double k2 = 0.5, k4 = 1.0 / 24.0, k6 = 1.0 / 720.0, k8 = 1.0 / 40320.0;
+  const double d2 = d * d;
+  const double sd = d * (1.0 - d2 * (k3 - d2 * (k5 - d2 * k7)));
+  const double cd_minus_1 = -d2 * (k2 - d2 * (k4 - d2 * (k6 - d2 * k8)));
+  *c = c0 + (c0 * cd_minus_1 - s0 * sd);
+  *s = s0 + (s0 * cd_minus_1 + c0 * sd);
+}
+/// The joints' cos and sin at q from those at a nearby pose (the plant's RK4
+/// stages, all within h·|q̇| of the substep's start): two std::sin/cos pairs
+/// fewer per stage, equal to joint_trig(m, q) to rounding.
+inline JointTrig joint_trig_near(const FiveBar& m, const JointTrig& near, const Vector2& q) noexcept {
+  JointTrig t;
+  t.q = q;
+  turn_by(near.c1, near.s1, q[0] + m.proximal_offset[0], q[0] - near.q[0], &t.c1, &t.s1);
+  turn_by(near.c2, near.s2, q[1] + m.proximal_offset[1], q[1] - near.q[1], &t.c2, &t.s2);
+  return t;
+}
+
+/// Every term from the joints' cos and sin and the model's constants k.
+inline ParallelogramTerms parallelogram_terms(const FiveBar& m, const JointTrig& trig,
+                                              const ParallelogramInertia& k) noexcept {
+  const double c1 = trig.c1, s1 = trig.s1, c2 = trig.c2, s2 = trig.s2;
   ParallelogramTerms t;
   parallelogram_handle(m, c1, s1, c2, s2, &t.position, &t.jacobian);
   // cos δ, sin δ from the two angles' (no third trigonometric call)
   const double cd = c2 * c1 + s2 * s1, sd = s2 * c1 - c2 * s1;
-  const ParallelogramInertia k = parallelogram_inertia(m);
   t.mass_matrix = parallelogram_mass(k, cd, sd);
   t.b12_prime = k.big_s * cd - k.big_a * sd;
   t.gravity = parallelogram_gravity(m, c1, s1, c2, s2);
   return t;
+}
+/// Every term at q from one sin/cos pair per joint.
+inline ParallelogramTerms parallelogram_terms(const FiveBar& m, const Vector2& q) noexcept {
+  return parallelogram_terms(m, joint_trig(m, q), parallelogram_inertia(m));
 }
 
 /// db₁₂/dδ at q.

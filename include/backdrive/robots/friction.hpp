@@ -15,6 +15,21 @@
 
 namespace backdrive::robots {
 
+/// tanh(x) for the smooth friction laws (the model's Coulomb term here, the
+/// simulated plants' extra Coulomb and Stribeck terms). Exactly ±1 beyond
+/// |x| = 19.1, where tanh rounds to ±1 in double anyway; below, one exp:
+/// tanh|x| = (1 − e^(−2|x|)) / (1 + e^(−2|x|)), within 3e-16 of std::tanh
+/// (absolute; tests/unit/test_friction_model.cpp) at less than half its cost (glibc's
+/// tanh goes through expm1). Odd, |result| <= 1, NaN in gives NaN out, so
+/// the friction it shapes keeps q̇·f >= 0. The plant calls it four times per
+/// RK4 stage (docs/performance.md).
+inline double friction_tanh(double x) noexcept {
+  const double a = std::fabs(x);
+  if (a > 19.1) return std::copysign(1.0, x);
+  const double e = std::exp(-2.0 * a);
+  return std::copysign((1.0 - e) / (1.0 + e), x);
+}
+
 struct JointFriction {
   static constexpr int kMaxProfilePoints = 16;
 
@@ -47,7 +62,7 @@ struct JointFriction {
   /// Friction force/torque opposing the motion at (q, q̇).
   double force(double q, double qd) const noexcept {
     const double c = coulomb_at(q);
-    return (c != 0.0 ? c * std::tanh(qd / smoothing_velocity) : 0.0) + viscous * qd;  // no tanh for none
+    return (c != 0.0 ? c * friction_tanh(qd / smoothing_velocity) : 0.0) + viscous * qd;  // no tanh for none
   }
 };
 

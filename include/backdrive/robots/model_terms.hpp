@@ -58,8 +58,54 @@ concept HasModelKinematics = requires(const M& m, const Vector<M::kDof>& q) {
   { ModelTerms<M>::kinematics(m, q) } -> std::convertible_to<HandleKinematics<M::kDof, M::kTaskDim>>;
 };
 
+/// Optional: terms near a pose already evaluated. ModelTerms<M>::anchor(m, q₀)
+/// keeps what a pose costs (a parallelogram's joint sin/cos and its inertia
+/// constants); anchor(m, q, near) moves an anchor to q cheaply when q is near
+/// the anchor's pose; compute(m, q, q̇, anchor) returns what compute(m, q, q̇)
+/// does (to rounding) for any q, cheaper for q near the anchor. The plant
+/// anchors each 1 ms step at its start and each RK4 substep from that, so the
+/// forty stages of a step share one evaluation of the trigonometry.
+template <class M>
+concept HasAnchoredModelTerms = HasModelTerms<M> && requires(const M& m, const Vector<M::kDof>& q) {
+  typename ModelTerms<M>::Anchor;
+  { ModelTerms<M>::anchor(m, q) } -> std::convertible_to<typename ModelTerms<M>::Anchor>;
+  { ModelTerms<M>::anchor(m, q, ModelTerms<M>::anchor(m, q)) } -> std::convertible_to<typename ModelTerms<M>::Anchor>;
+  { ModelTerms<M>::compute(m, q, q, ModelTerms<M>::anchor(m, q)) } -> std::convertible_to<DynamicsTerms<M::kDof, M::kTaskDim>>;
+  { ModelTerms<M>::kinematics(m, q, ModelTerms<M>::anchor(m, q)) } -> std::convertible_to<HandleKinematics<M::kDof, M::kTaskDim>>;
+};
+
 template <>
 struct ModelTerms<FiveBar> {
+  /// The joints' sin/cos at q₀ and the inertia constants (parallelogram); the
+  /// general loop does not use them.
+  struct Anchor {
+    five_bar_detail::JointTrig trig;
+    five_bar_detail::ParallelogramInertia inertia{};
+  };
+  static Anchor anchor(const FiveBar& m, const Vector2& q) noexcept {
+    if (m.loop != FiveBarLoop::kParallelogram) return Anchor{five_bar_detail::JointTrig{q}};
+    return {five_bar_detail::joint_trig(m, q), five_bar_detail::parallelogram_inertia(m)};
+  }
+  /// The anchor moved to q (near near's pose: the sin/cos turned, not recomputed).
+  static Anchor anchor(const FiveBar& m, const Vector2& q, const Anchor& near) noexcept {
+    if (m.loop != FiveBarLoop::kParallelogram) return Anchor{five_bar_detail::JointTrig{q}};
+    return {five_bar_detail::joint_trig_near(m, near.trig, q), near.inertia};
+  }
+  /// kinematics(m, q), the parallelogram's sin/cos turned from the anchor's.
+  static HandleKinematics<2, 2> kinematics(const FiveBar& m, const Vector2& q, const Anchor& a) noexcept {
+    if (m.loop != FiveBarLoop::kParallelogram) return kinematics(m, q);
+    const five_bar_detail::JointTrig t = five_bar_detail::joint_trig_near(m, a.trig, q);
+    HandleKinematics<2, 2> k;
+    five_bar_detail::parallelogram_handle(m, t.c1, t.s1, t.c2, t.s2, &k.position, &k.jacobian);
+    return k;
+  }
+  /// compute(m, q, q̇), the parallelogram's sin/cos turned from the anchor's.
+  static DynamicsTerms<2, 2> compute(const FiveBar& m, const Vector2& q, const Vector2& qd, const Anchor& a) noexcept {
+    if (m.loop != FiveBarLoop::kParallelogram) return compute(m, q, qd);
+    return parallelogram(m, five_bar_detail::parallelogram_terms(m, five_bar_detail::joint_trig_near(m, a.trig, q), a.inertia),
+                         qd);
+  }
+
   /// The sums of mass_matrix, coriolis_matrix·q̇ and gravity over the
   /// four links (000 eq. 2), from one pose and one point-kinematics pass per link.
   static DynamicsTerms<2, 2> compute(const FiveBar& m, const Vector2& q, const Vector2& qd) noexcept {
@@ -121,7 +167,10 @@ struct ModelTerms<FiveBar> {
   /// The parallelogram (MIT-MANUS): five_bar_detail::parallelogram_terms, the
   /// closed forms of every term from one sin/cos pair per joint.
   static DynamicsTerms<2, 2> parallelogram(const FiveBar& m, const Vector2& q, const Vector2& qd) noexcept {
-    const five_bar_detail::ParallelogramTerms p = five_bar_detail::parallelogram_terms(m, q);
+    return parallelogram(m, five_bar_detail::parallelogram_terms(m, q), qd);
+  }
+  static DynamicsTerms<2, 2> parallelogram(const FiveBar&, const five_bar_detail::ParallelogramTerms& p,
+                                           const Vector2& qd) noexcept {
     DynamicsTerms<2, 2> t;
     t.mass_matrix = p.mass_matrix;
     t.coriolis << p.b12_prime * qd[1] * qd[1], -p.b12_prime * qd[0] * qd[0];

@@ -29,6 +29,7 @@
 
 #include "backdrive/hal/sim/environment.hpp"
 #include "backdrive/hal/sim/integrator.hpp"
+#include "backdrive/robots/friction.hpp"
 #include "backdrive/robots/model_terms.hpp"
 #include "backdrive/robots/model.hpp"
 #include "backdrive/types.hpp"
@@ -122,6 +123,8 @@ class Plant {
     if (!(params_.internal_rate_hz > 0.0)) params_.internal_rate_hz = 10000.0;
     if (!(params_.coulomb_velocity_scale > 0.0)) params_.coulomb_velocity_scale = 1e-3;
     if (!(params_.stribeck_velocity > 0.0)) params_.stribeck_velocity = 0.02;
+    inv_coulomb_velocity_ = 1.0 / params_.coulomb_velocity_scale;
+    inv_stribeck_velocity_ = 1.0 / params_.stribeck_velocity;
     reset(JointState<kDof>{});
   }
 
@@ -143,7 +146,8 @@ class Plant {
     set_command(tau_command);
     last_force_env_world_ = force_env_world;
     const ConstantForce f{force_env_world, force_env_world.isZero(0.0)};
-    for (int i = 0; i < n; ++i) substep(f, time_, h);
+    const Anchor a = AnchorOf<M>::at(model_, state_.position);
+    for (int i = 0; i < n; ++i) substep(f, time_, h, AnchorOf<M>::at(model_, state_.position, a));
   }
 
   /// Advances by dt [s] coupled to `env`; t0 is the time at the start of the
@@ -159,19 +163,21 @@ class Plant {
     const int n = substeps(dt);
     const double h = dt / n;
     set_command(tau_command);
+    const Anchor a = AnchorOf<M>::at(model_, state_.position);
     if (env.exerts_no_force()) {
       const ConstantForce f{VecX::Zero(), true};
-      for (int i = 0; i < n; ++i) substep(f, t0 + i * h, h);
+      for (int i = 0; i < n; ++i) substep(f, t0 + i * h, h, AnchorOf<M>::at(model_, state_.position, a));
       last_force_env_world_ = VecX::Zero();
     } else if (env.stateless()) {
       const StageEnvironment<TaskDim> f{env};
-      for (int i = 0; i < n; ++i) substep(f, t0 + i * h, h);
+      for (int i = 0; i < n; ++i) substep(f, t0 + i * h, h, AnchorOf<M>::at(model_, state_.position, a));
       last_force_env_world_ = env.force_world(t0 + dt, handle());  // at the final state
     } else {
       for (int i = 0; i < n; ++i) {
-        const VecX fi = env.force_world(t0 + i * h, handle());
+        const Anchor ai = AnchorOf<M>::at(model_, state_.position, a);
+        const VecX fi = env.force_world(t0 + i * h, handle(ai));
         last_force_env_world_ = fi;
-        substep(ConstantForce{fi, fi.isZero(0.0)}, t0 + i * h, h);
+        substep(ConstantForce{fi, fi.isZero(0.0)}, t0 + i * h, h, ai);
       }
     }
   }
@@ -234,9 +240,11 @@ class Plant {
     for (int i = 0; i < kDof; ++i) {
       f(i) += params_.extra_viscous(i) * qd(i);
       if (params_.extra_coulomb(i) != 0.0 || params_.extra_stribeck(i) != 0.0) {
-        const double sign = std::tanh(qd(i) / params_.coulomb_velocity_scale);
-        const double u = qd(i) / params_.stribeck_velocity;
-        f(i) += (params_.extra_coulomb(i) + params_.extra_stribeck(i) * std::exp(-u * u)) * sign;
+        const double sign = robots::friction_tanh(qd(i) * inv_coulomb_velocity_);
+        const double u = qd(i) * inv_stribeck_velocity_;
+        // exp(−u²) < 1e-300 beyond u² = 690: the Stribeck peak has gone (and exp is not called)
+        const double stribeck = params_.extra_stribeck(i) != 0.0 && u * u < 690.0 ? params_.extra_stribeck(i) * std::exp(-u * u) : 0.0;
+        f(i) += (params_.extra_coulomb(i) + stribeck) * sign;
       }
     }
     return f;
@@ -292,6 +300,26 @@ class Plant {
     Environment<TaskDim>& env;
   };
 
+  // What a step's substeps and their stages share: the model's anchor
+  // (robots::HasAnchoredModelTerms) at the step's start, moved to each
+  // substep's start, or nothing.
+  struct NoAnchor {};
+  template <class Model, bool = robots::HasAnchoredModelTerms<Model> && !ProvidesDynamicsTerms<Model>>
+  struct AnchorOf {
+    using type = NoAnchor;
+    static type at(const Model&, const VecQ&) noexcept { return {}; }
+    static type at(const Model&, const VecQ&, const type&) noexcept { return {}; }
+  };
+  template <class Model>
+  struct AnchorOf<Model, true> {
+    using type = typename robots::ModelTerms<Model>::Anchor;
+    static type at(const Model& m, const VecQ& q) noexcept { return robots::ModelTerms<Model>::anchor(m, q); }
+    static type at(const Model& m, const VecQ& q, const type& near) noexcept {
+      return robots::ModelTerms<Model>::anchor(m, q, near);
+    }
+  };
+  using Anchor = typename AnchorOf<M>::type;
+
   struct Terms {
     Matrix<kDof> mass = Matrix<kDof>::Identity();
     VecQ coriolis = VecQ::Zero();
@@ -301,7 +329,7 @@ class Plant {
   };
 
   // Model terms at (q, q̇); the Jacobian and handle position only when `kinematics`.
-  Terms terms(const VecQ& q, const VecQ& qd, bool kinematics) const noexcept {
+  Terms terms(const VecQ& q, const VecQ& qd, bool kinematics, const Anchor& anchor) const noexcept {
     Terms t;
     if constexpr (ProvidesDynamicsTerms<M>) {
       const auto d = dynamics_terms(model_, q, qd);
@@ -311,8 +339,12 @@ class Plant {
       t.jacobian = d.jacobian;
       t.position = d.position;
       (void)kinematics;
+      (void)anchor;
     } else if constexpr (robots::HasModelTerms<M>) {
-      const auto d = robots::ModelTerms<M>::compute(model_, q, qd);
+      const auto d = [&] {
+        if constexpr (robots::HasAnchoredModelTerms<M>) return robots::ModelTerms<M>::compute(model_, q, qd, anchor);
+        else return robots::ModelTerms<M>::compute(model_, q, qd);
+      }();
       t.mass = d.mass_matrix;
       t.coriolis = d.coriolis;
       t.gravity = d.gravity;
@@ -320,6 +352,7 @@ class Plant {
       t.position = d.position;
       (void)kinematics;
     } else {
+      (void)anchor;
       t.mass = mass_matrix(model_, q);
       t.coriolis = coriolis(model_, q, qd);
       t.gravity = gravity(model_, q);
@@ -344,10 +377,11 @@ class Plant {
   static bool needs_kinematics(const StageEnvironment<TaskDim>&) noexcept { return true; }
 
   template <class Force>
-  Deriv deriv(const VecQ& q, const VecQ& qd, const VecQ& tau, const Force& force, double t) const noexcept {
+  Deriv deriv(const VecQ& q, const VecQ& qd, const VecQ& tau, const Force& force, double t,
+              const Anchor& anchor) const noexcept {
     const double s = params_.mass_scale;
     const bool kin = needs_kinematics(force);
-    const Terms tm = terms(q, qd, kin);
+    const Terms tm = terms(q, qd, kin, anchor);
     const VecX f_env = stage_force(force, t, tm, qd);
     const VecQ tau_env = kin ? VecQ(tm.jacobian.transpose() * f_env) : VecQ::Zero();
     const VecQ fric = plant_friction(q, qd);
@@ -378,10 +412,26 @@ class Plant {
     return d;
   }
 
-  // One RK4 substep of (q, q̇) and the three work integrals, the motor torque
-  // following the current loop's exact solution at the stage times.
+  // The handle at the present state, its pose turned from the substep's anchor.
+  TaskState<kTaskDim> handle(const Anchor& anchor) const noexcept {
+    if constexpr (robots::HasAnchoredModelTerms<M> && !ProvidesDynamicsTerms<M>) {
+      const auto k = robots::ModelTerms<M>::kinematics(model_, state_.position, anchor);
+      TaskState<kTaskDim> x;
+      x.position = k.position;
+      x.velocity = k.jacobian * state_.velocity;
+      return x;
+    } else {
+      (void)anchor;
+      return handle();
+    }
+  }
+
+  // One RK4 substep of (q, q̇) and the three work integrals from the present
+  // state, the motor torque following the current loop's exact solution at the
+  // stage times; `anchor` is the model's anchor there (the four stages lie
+  // within h·|q̇| of it, and it was moved from the step's start, dt·|q̇| away).
   template <class Force>
-  void substep(const Force& force, double t, double h) noexcept {
+  void substep(const Force& force, double t, double h, const Anchor& anchor) noexcept {
     using Z = Vector<2 * kDof + 3>;
     current_.begin(h);
     Z z;
@@ -389,7 +439,8 @@ class Plant {
     z.template segment<kDof>(kDof) = state_.velocity;
     z.template tail<3>().setZero();
     const auto f = [&](double s, const Z& y) noexcept {
-      const Deriv d = deriv(y.template head<kDof>(), y.template segment<kDof>(kDof), current_.at(s), force, t + s);
+      const Deriv d =
+          deriv(y.template head<kDof>(), y.template segment<kDof>(kDof), current_.at(s), force, t + s, anchor);
       Z dz;
       dz.template head<kDof>() = d.qd;
       dz.template segment<kDof>(kDof) = d.qdd;
@@ -411,6 +462,7 @@ class Plant {
   M model_;
   PlantParams<kDof> params_;
   VecQ tau_max_ = VecQ::Zero();
+  double inv_coulomb_velocity_ = 1e3, inv_stribeck_velocity_ = 50.0;  // 1/v_c, 1/v_s (multiplied, per stage)
   CurrentLoop<kDof> current_;
   JointState<kDof> state_;
   VecX last_force_env_world_ = VecX::Zero();

@@ -28,6 +28,7 @@
 #include "backdrive/hal/sim/environment.hpp"
 #include "backdrive/hal/sim/integrator.hpp"
 #include "backdrive/hal/sim/plant.hpp"
+#include "backdrive/robots/friction.hpp"
 #include "backdrive/robots/model.hpp"
 #include "backdrive/types.hpp"
 
@@ -149,7 +150,7 @@ class TwoMassPlant {
       const double dv = y[1] - y[3];
       const double spring = p_.stiffness * (y[0] - y[2]);
       const double tr = spring + p_.damping * dv;
-      const double fric = p_.carriage_coulomb_N * std::tanh(y[3] / p_.coulomb_velocity) + p_.carriage_viscous * y[3];
+      const double fric = p_.carriage_coulomb_N * robots::friction_tanh(y[3] / p_.coulomb_velocity) + p_.carriage_viscous * y[3];
       Z d;
       d[0] = y[1];
       d[1] = (fa - tr) / p_.actuator_mass;
