@@ -113,6 +113,7 @@ struct Publisher::Impl {
   }
 
   void handle(const Record& r) {
+    if (lcm == nullptr && log == nullptr) return;  // no bus, no log: nothing to encode for
     switch (r.kind) {
       case RecordKind::kState: {
         const StateRecord& s = r.state;
@@ -288,6 +289,8 @@ void Publisher::stop() {
 }
 
 std::string Publisher::channel(const char* base) const { return impl_->options.channel_prefix + base; }
+
+bool Publisher::has_sink() const noexcept { return impl_->lcm != nullptr || impl_->log != nullptr; }
 
 std::uint64_t Publisher::messages_published() const noexcept {
   return impl_->published.load(std::memory_order_relaxed);

@@ -175,6 +175,7 @@ TEST(TelemetryRing, RealTimeLoopDropsAndCountsWhenNobodyConsumes) {
 TEST(TelemetryRing, FastLoopLosesNothingWithASlowConsumer) {
   PublisherOptions po;
   po.publish_to_bus = false;
+  po.log_path = temp_file("slow_consumer.lcmlog").string();  // something to encode for (without a sink nothing is)
   po.ring_capacity = 16;  // tiny: the loop must wait for the publisher
   Publisher pub(po);
   pub.start();
@@ -190,6 +191,32 @@ TEST(TelemetryRing, FastLoopLosesNothingWithASlowConsumer) {
   EXPECT_EQ(loop.statistics().telemetry_dropped, 0);
   // 2000 states + start + stop + mode + 1 stats per second + final stats.
   EXPECT_GE(pub.messages_published(), 2003U);
+  fs::remove(po.log_path);
+}
+
+TEST(TelemetryRing, WithoutBusOrLogNothingIsEncoded) {
+  PublisherOptions po;
+  po.publish_to_bus = false;  // and no log
+  Publisher pub(po);
+  EXPECT_FALSE(pub.has_sink());
+  pub.start();
+  Record r;
+  r.kind = RecordKind::kState;
+  r.state = StateRecord{};
+  for (int i = 0; i < 100; ++i) {
+    while (!pub.ring().try_push(r)) {
+    }
+  }
+  pub.stop();
+  EXPECT_EQ(pub.messages_published(), 0U);  // taken from the ring, sent nowhere
+  EXPECT_EQ(pub.ring().size(), 0U);         // and not left in it
+  PublisherOptions with_log = po;
+  with_log.log_path = temp_file("has_sink.lcmlog").string();
+  {
+    Publisher logging(with_log);
+    EXPECT_TRUE(logging.has_sink());
+  }
+  fs::remove(with_log.log_path);
 }
 
 TEST(TelemetryConfig, SectionIsReadAndCheckedWithItsElement) {

@@ -256,7 +256,10 @@ int run_robot(const M& model, Setup& s, const CliOptions& cli) {
   }
   publisher.publish_config(cm);
   publisher.start();
-  loop.set_telemetry(&publisher.ring());
+  // No bus and no log (telemetry.publish: false without --log, as fig5's sessions
+  // run): the tick has nowhere to send, so its telemetry stage stays off rather
+  // than filling a ring nobody reads (the records cost a 1.3 kB copy per tick).
+  if (publisher.has_sink()) loop.set_telemetry(&publisher.ring());
 
   if (!cli.json) {
     char duration[32];

@@ -69,6 +69,8 @@ class Publisher {
   void stop();
 
   std::string channel(const char* base) const;
+  /// A bus or a log to send to (without either, records are taken and dropped unencoded).
+  bool has_sink() const noexcept;
   std::uint64_t messages_published() const noexcept;  // encoded and sent/logged
   std::uint64_t log_errors() const noexcept;
 
