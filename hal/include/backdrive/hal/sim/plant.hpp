@@ -196,18 +196,7 @@ class Plant {
   VecQ saturated_command() const noexcept { return current_.target(); }
   const VecQ& torque_limit() const noexcept { return tau_max_; }
   /// Handle position (forward kinematics) and velocity J(q)·q̇, world frame.
-  TaskState<kTaskDim> handle() const noexcept {
-    TaskState<kTaskDim> x;
-    if constexpr (robots::HasModelKinematics<M>) {
-      const auto k = robots::ModelTerms<M>::kinematics(model_, state_.position);
-      x.position = k.position;
-      x.velocity = k.jacobian * state_.velocity;
-    } else {
-      x.position = forward_kinematics(model_, state_.position);
-      x.velocity = jacobian(model_, state_.position) * state_.velocity;
-    }
-    return x;
-  }
+  TaskState<kTaskDim> handle() const noexcept { return handle(AnchorOf<M>::at(model_, state_.position)); }
   /// The environment force applied during the last substep [N, world].
   const VecX& last_force_env_world() const noexcept { return last_force_env_world_; }
   /// Simulated time since reset [s].
@@ -412,18 +401,25 @@ class Plant {
     return d;
   }
 
-  // The handle at the present state, its pose turned from the substep's anchor.
+  // The handle at the present state; a model with an anchor turns its pose
+  // from `anchor` (the substep's, or one taken at the present state).
   TaskState<kTaskDim> handle(const Anchor& anchor) const noexcept {
+    TaskState<kTaskDim> x;
     if constexpr (robots::HasAnchoredModelTerms<M> && !ProvidesDynamicsTerms<M>) {
       const auto k = robots::ModelTerms<M>::kinematics(model_, state_.position, anchor);
-      TaskState<kTaskDim> x;
       x.position = k.position;
       x.velocity = k.jacobian * state_.velocity;
-      return x;
+    } else if constexpr (robots::HasModelKinematics<M>) {
+      (void)anchor;
+      const auto k = robots::ModelTerms<M>::kinematics(model_, state_.position);
+      x.position = k.position;
+      x.velocity = k.jacobian * state_.velocity;
     } else {
       (void)anchor;
-      return handle();
+      x.position = forward_kinematics(model_, state_.position);
+      x.velocity = jacobian(model_, state_.position) * state_.velocity;
     }
+    return x;
   }
 
   // One RK4 substep of (q, q̇) and the three work integrals from the present
