@@ -274,10 +274,21 @@ inline Vector2 parallelogram_gravity(const FiveBar& m, double c1, double s1, dou
 /// H and J from the joints' cos and sin (H = B₁ + a₁e₁ + R₂h, J = [a₁e₁⊥, (R₂h)⊥]).
 inline void parallelogram_handle(const FiveBar& m, double c1, double s1, double c2, double s2, Vector2* position,
                                  Matrix2* jacobian) noexcept {
+  // Scalars throughout: a Vector2 assembled from two scalar stores and read
+  // back as one SSE packet stalls the store-to-load forwarding (docs/performance.md).
   const double a0 = m.proximal_length[0];
-  const Vector2 rh(c2 * m.handle.x() - s2 * m.handle.y(), s2 * m.handle.x() + c2 * m.handle.y());  // R₂h
-  if (position != nullptr) *position = m.base[0] + a0 * Vector2(c1, s1) + rh;
-  if (jacobian != nullptr) *jacobian << -a0 * s1, -rh.y(), a0 * c1, rh.x();
+  const double hx = m.handle.x(), hy = m.handle.y();
+  const double rhx = c2 * hx - s2 * hy, rhy = s2 * hx + c2 * hy;  // R₂h
+  if (position != nullptr) {
+    (*position)[0] = m.base[0].x() + a0 * c1 + rhx;
+    (*position)[1] = m.base[0].y() + a0 * s1 + rhy;
+  }
+  if (jacobian != nullptr) {
+    (*jacobian)(0, 0) = -a0 * s1;
+    (*jacobian)(0, 1) = -rhy;
+    (*jacobian)(1, 0) = a0 * c1;
+    (*jacobian)(1, 1) = rhx;
+  }
 }
 
 /// cos and sin of both joints' absolute angles θ_i = q_i + offset_i, at q.
@@ -311,6 +322,9 @@ inline void turn_by(double c0, double s0, double alpha_plus_d, double d, double*
 /// stages, all within h·|q̇| of the substep's start): two std::sin/cos pairs
 /// fewer per stage, equal to joint_trig(m, q) to rounding.
 inline JointTrig joint_trig_near(const FiveBar& m, const JointTrig& near, const Vector2& q) noexcept {
+  // At the anchor's own pose (an RK4 substep's first stage, the handle at the
+  // substep's start) the turn by zero is exact: the anchor's values as they are.
+  if (q[0] == near.q[0] && q[1] == near.q[1]) return near;
   JointTrig t;
   t.q = q;
   turn_by(near.c1, near.s1, q[0] + m.proximal_offset[0], q[0] - near.q[0], &t.c1, &t.s1);

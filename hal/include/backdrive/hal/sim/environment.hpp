@@ -365,9 +365,10 @@ class ActivePatient final : public Environment<TaskDim> {
     if (p_.drift_m != 0.0 && tau > 0.0 && tau < 1.0) {
       const double pi = 3.141592653589793;
       const double d = drift_sign_ * p_.drift_m;
-      s.position += d * std::sin(pi * tau) * drift_dir_;
-      s.velocity += d * pi / T * std::cos(pi * tau) * drift_dir_;
-      s.acceleration += -d * pi * pi / (T * T) * std::sin(pi * tau) * drift_dir_;
+      const double sin_pi_tau = std::sin(pi * tau), cos_pi_tau = std::cos(pi * tau);  // one sincos
+      s.position += d * sin_pi_tau * drift_dir_;
+      s.velocity += d * pi / T * cos_pi_tau * drift_dir_;
+      s.acceleration += -d * pi * pi / (T * T) * sin_pi_tau * drift_dir_;
     }
     return s;
   }

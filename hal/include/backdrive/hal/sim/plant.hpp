@@ -225,16 +225,20 @@ class Plant {
 
   /// Plant friction f_p(q, q̇) (model friction scaled plus the extra terms).
   VecQ plant_friction(const VecQ& q, const VecQ& qd) const noexcept {
-    VecQ f = params_.friction_scale != 0.0 ? VecQ(params_.friction_scale * friction(model_, q, qd)) : VecQ::Zero();
-    for (int i = 0; i < kDof; ++i) {
-      f(i) += params_.extra_viscous(i) * qd(i);
+    const bool scaled = params_.friction_scale != 0.0;
+    const VecQ modelled = scaled ? friction(model_, q, qd) : VecQ::Zero();
+    VecQ f;
+    for (int i = 0; i < kDof; ++i) {  // in scalars (see deriv)
+      double fi = scaled ? params_.friction_scale * modelled(i) : 0.0;
+      fi += params_.extra_viscous(i) * qd(i);
       if (params_.extra_coulomb(i) != 0.0 || params_.extra_stribeck(i) != 0.0) {
         const double sign = robots::friction_tanh(qd(i) * inv_coulomb_velocity_);
         const double u = qd(i) * inv_stribeck_velocity_;
         // exp(−u²) < 1e-300 beyond u² = 690: the Stribeck peak has gone (and exp is not called)
         const double stribeck = params_.extra_stribeck(i) != 0.0 && u * u < 690.0 ? params_.extra_stribeck(i) * std::exp(-u * u) : 0.0;
-        f(i) += (params_.extra_coulomb(i) + stribeck) * sign;
+        fi += (params_.extra_coulomb(i) + stribeck) * sign;
       }
+      f(i) = fi;
     }
     return f;
   }
@@ -369,25 +373,41 @@ class Plant {
   Deriv deriv(const VecQ& q, const VecQ& qd, const VecQ& tau, const Force& force, double t,
               const Anchor& anchor) const noexcept {
     const double s = params_.mass_scale;
+    const double s_gravity = s * params_.gravity_scale;
     const bool kin = needs_kinematics(force);
     const Terms tm = terms(q, qd, kin, anchor);
     const VecX f_env = stage_force(force, t, tm, qd);
-    const VecQ tau_env = kin ? VecQ(tm.jacobian.transpose() * f_env) : VecQ::Zero();
     const VecQ fric = plant_friction(q, qd);
-    VecQ stop = VecQ::Zero();
+    // Coefficient by coefficient, in scalars: the model's terms arrive as
+    // scalar stores, and reading them back as SSE packets would stall the
+    // store-to-load forwarding on every stage (docs/performance.md). The
+    // operations and their order are those of the vector form
+    // rhs = τ + Jᵀf + τ_stop − s·C q̇ − f_p − s·g_s·g.
+    VecQ rhs;
+    double p_motor = 0.0, p_env = 0.0, p_fric = 0.0;
     double p_stop_loss = 0.0;  // power the stops dissipate (their spring part is potential)
     for (int i = 0; i < kDof; ++i) {
+      double tau_env = 0.0;  // (Jᵀ f_env)_i
+      if (kin) {
+        tau_env = tm.jacobian(0, i) * f_env(0);
+        for (int j = 1; j < kTaskDim; ++j) tau_env += tm.jacobian(j, i) * f_env(j);
+      }
+      double stop = 0.0;
       const double k = params_.joint_stop_stiffness(i);
-      if (!(k > 0.0)) continue;
-      const double depth = stop_depth(q, i);  // > 0 below q_min, < 0 above q_max
-      if (depth == 0.0) continue;
-      const double b = params_.joint_stop_damping(i);
-      const double spring = k * depth;       // the conservative part, signed
-      const double push = depth > 0.0 ? std::max(0.0, spring - b * qd(i)) : std::min(0.0, spring - b * qd(i));
-      stop(i) = push;
-      p_stop_loss -= (push - spring) * qd(i);
+      if (k > 0.0) {
+        const double depth = stop_depth(q, i);  // > 0 below q_min, < 0 above q_max
+        if (depth != 0.0) {
+          const double b = params_.joint_stop_damping(i);
+          const double spring = k * depth;  // the conservative part, signed
+          stop = depth > 0.0 ? std::max(0.0, spring - b * qd(i)) : std::min(0.0, spring - b * qd(i));
+          p_stop_loss -= (stop - spring) * qd(i);
+        }
+      }
+      rhs(i) = tau(i) + tau_env + stop - s * tm.coriolis(i) - fric(i) - s_gravity * tm.gravity(i);
+      p_motor += tau(i) * qd(i);
+      p_env += tau_env * qd(i);
+      p_fric += fric(i) * qd(i);
     }
-    const VecQ rhs = tau + tau_env + stop - s * tm.coriolis - fric - s * params_.gravity_scale * tm.gravity;
     Deriv d;
     d.qd = qd;
     if constexpr (kDof <= 4) {
@@ -395,9 +415,9 @@ class Plant {
     } else {
       d.qdd = (s * tm.mass).ldlt().solve(rhs);
     }
-    d.p_motor = tau.dot(qd);
-    d.p_env = tau_env.dot(qd);
-    d.p_fric = fric.dot(qd) + p_stop_loss;
+    d.p_motor = p_motor;
+    d.p_env = p_env;
+    d.p_fric = p_fric + p_stop_loss;
     return d;
   }
 
