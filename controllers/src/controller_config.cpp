@@ -10,9 +10,11 @@ config::YamlSection ControllerConfig::law(const std::string& law_name) const {
 }
 
 void ControllerConfig::set(const std::string& law_name, const std::string& field, const std::string& yaml_value) {
-  section = YAML::Clone(section);
-  if (!section.IsMap()) section = YAML::Node(YAML::NodeType::Map);
-  config::set_value(section, law_name + "." + field, yaml_value, file);
+  // A deep copy that only this config holds. reset() rebinds the handle;
+  // `section = copy` would assign into the node the other copies share.
+  YAML::Node own = section.IsMap() ? YAML::Clone(section) : YAML::Node(YAML::NodeType::Map);
+  config::set_value(own, law_name + "." + field, yaml_value, file);
+  section.reset(own);
 }
 
 void ControllerConfig::set(const std::string& law_name, const std::string& field, double value) {

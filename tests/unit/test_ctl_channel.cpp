@@ -368,7 +368,7 @@ TEST(Channel, ConfigMapAndTheTable) {
   auto safety = make_safety("channel", cfg, manus());
   ASSERT_NE(safety, nullptr);
   for (const char* field : {"aim_stiffness", "back_wall_stiffness", "damping"}) {
-    // a fresh config each time: copies of a ControllerConfig share its yaml node
+    // a fresh config each time: only the one bad field in it
     ControllerConfig bad;
     bad.file = "robot.yaml";
     bad.set("channel", field, "-1");

@@ -79,3 +79,27 @@ TEST(RobotControllerConfigs, BadValueNamesFileAndField) {
     EXPECT_EQ(e.element(), "controller.force-feedback.force_gain");
   }
 }
+
+// ControllerConfig::set changes only the config it is called on: copies share
+// the yaml node until one of them sets a value (a bug once assigned into the
+// shared node, so a copy's override reached the original).
+TEST(RobotControllerConfigs, SetOnACopyLeavesTheOriginalAlone) {
+  const ControllerConfig original = load_controller_config(robot("manus.yaml"));
+  const double damping = original.law("channel").node()["damping"].as<double>();
+  ControllerConfig copy = original;
+  copy.set("channel", "damping", damping + 123.0);
+  copy.set("nac", "brand_new_field", "1");
+  EXPECT_EQ(original.law("channel").node()["damping"].as<double>(), damping);
+  EXPECT_FALSE(original.law("nac").node()["brand_new_field"].IsDefined());
+  EXPECT_EQ(copy.law("channel").node()["damping"].as<double>(), damping + 123.0);
+  EXPECT_EQ(copy.law("nac").node()["brand_new_field"].as<int>(), 1);
+  // and a second copy of the changed one is independent again
+  ControllerConfig second = copy;
+  second.set("channel", "damping", 1.0);
+  EXPECT_EQ(copy.law("channel").node()["damping"].as<double>(), damping + 123.0);
+  // a config without a section (set in code) starts an empty map
+  ControllerConfig in_code;
+  in_code.section = YAML::Node();
+  in_code.set("channel", "damping", 42.0);
+  EXPECT_EQ(in_code.law("channel").node()["damping"].as<double>(), 42.0);
+}
