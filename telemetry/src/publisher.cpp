@@ -43,6 +43,7 @@ struct Publisher::Impl {
   TelemetryRing ring;
   lcm_t* lcm = nullptr;
   lcm_eventlog_t* log = nullptr;
+  bool has_sink() const noexcept { return lcm != nullptr || log != nullptr; }
   std::string ch_state, ch_stats, ch_event, ch_config;
   std::thread thread;
   std::atomic<bool> stop{false};
@@ -113,7 +114,7 @@ struct Publisher::Impl {
   }
 
   void handle(const Record& r) {
-    if (lcm == nullptr && log == nullptr) return;  // no bus, no log: nothing to encode for
+    if (!has_sink()) return;  // no bus, no log: nothing to encode for
     switch (r.kind) {
       case RecordKind::kState: {
         const StateRecord& s = r.state;
@@ -290,7 +291,7 @@ void Publisher::stop() {
 
 std::string Publisher::channel(const char* base) const { return impl_->options.channel_prefix + base; }
 
-bool Publisher::has_sink() const noexcept { return impl_->lcm != nullptr || impl_->log != nullptr; }
+bool Publisher::has_sink() const noexcept { return impl_->has_sink(); }
 
 std::uint64_t Publisher::messages_published() const noexcept {
   return impl_->published.load(std::memory_order_relaxed);
