@@ -1,0 +1,519 @@
+#pragma once
+// The minimal-intervention controller of paper 002 (section 2.2.1, eq. 2-17):
+// support only what the task needs, reaching the target in time, and let the
+// patient choose the path.
+//
+// Position (any task dimension N = 1, 2, 3):
+//   d_h = |p_t − p_h|                                    002 eq. (2)
+//   ψ_z = (p_t − p_h)/d_h                                002 eq. (3)
+//   ψ_x = p_h × ψ_z/|p_h × ψ_z|, ψ_y = ψ_z × ψ_x          002 eq. (4), Ψ = [ψ_x ψ_y ψ_z] eq. (5)
+// Orientation (the 6-D form, a handle with rotational axes):
+//   R_e = R_t R_hᵀ, ϑ_h its angle, φ_z its axis          002 eq. (6)-(8)
+//   φ_x = (p_t − p_h) × φ_z/|…|, φ_y = φ_z × φ_x          002 eq. (9), Φ eq. (10), Υ = diag(Ψ, Φ) eq. (11)
+// Distances and velocities in the local frames:
+//   Υx = [0 0 d_h 0 0 ϑ_h]ᵀ,  Υẋ = Υᵀ [v_h; ω_h]          002 eq. (12)
+// The z entry of Υẋ is the hand's speed toward the target (v_h·ψ_z), which is
+// −ḋ_h: the "velocity" of a distance is an approach speed here. The reference
+// distance (DistanceReference) follows the minimum-jerk law, 002 eq. (13) or
+// the Hoff-Arbib feedback form eq. (14); its velocity is the same approach
+// speed. 002 eq. (13) prints ẋ_r = x(t₀)(30τ⁴ − 60τ³ + 30τ²)/(t_f − t₀) ≥ 0,
+// which is the wrong sign for the derivative of its own shrinking x_r but the
+// right one as an approach speed, the convention of eq. (12) and of eq. (14)'s
+// Q̇; the project reads it that way (docs/controllers/minimal_intervention.md).
+//
+// The support wrench in the local frames, 002 eq. (15), per distance axis
+// (position along ψ_z, orientation about φ_z), with e = x − x_r (> 0: the hand
+// is farther from the target than the reference):
+//   along the axis:  e > 0:  K_x e + K_dz(e) (ẋ_r − ẋ)       (K_x e = −K_x(x_r − x))
+//                    e ≤ 0:  K_da (ẋ_r − ẋ)
+//   across it:       −K_d⊥ ẋ_⊥                                  (the viscous medium, always)
+// and back to the world frame by 002 eq. (16), h = Υ Υh. Two readings, both in
+// the docs: (a) 002's text says "the robot support is only active when the
+// hand distance to the target is larger than the optimal distance"; by
+// default K_da = 0 and the force along ψ_z is zero whenever the hand is ahead
+// (issue 8). K_da = K_dz is eq. (15) as printed, damping relative to the
+// reference on the axis too: for a robot with no hand on it, which nothing
+// else damps once it is ahead (robots/manus_vertical.yaml). (b) K_dz(e) blends
+// from K_da at e = 0 to K_dz over `fade` of e, so the force does not step when
+// the hand falls behind the reference.
+//
+// Adaptive stiffness, 002 eq. (17), per tick of length Δt:
+//   K(t_k) = (1 − η_p) K(t_{k−1}) + (e > ε ? K_0 |e| : 0),  K ∈ [0, K_max]
+// with η_p = decay·Δt and K_0 = gain·Δt, so the parameters are rates and the
+// law is the same at any loop rate (at 1 kHz, η_p = decay/1000).
+//
+// Degenerate cases 002 leaves open: eq. (3) at the target (d_h = 0) keeps the
+// last well-defined axis (the force along it is K_x·d_h → 0 there anyway);
+// eq. (4) when p_h is parallel to ψ_z (for instance at the origin) and eq. (9)
+// when p_t − p_h is parallel to φ_z take any unit vector orthogonal to the
+// axis (Eigen's unitOrthogonal): with equal damping on the two cross axes the
+// wrench does not depend on that choice, only the reported frame does;
+// eq. (7)-(8) are taken through the quaternion of R_e (Eigen::AngleAxis),
+// well conditioned at ϑ = π where (8)'s 1/(2 sin ϑ) is not, and at ϑ = 0 the
+// last well-defined axis is kept. A non-finite input gives a zero wrench and
+// `finite = false`, never a NaN.
+//
+// Everything here is noexcept, fixed-size and allocation-free.
+
+#include "backdrive/config/error.hpp"
+#include "backdrive/controller.hpp"
+#include "backdrive/controllers/controller_config.hpp"
+#include "backdrive/controllers/law_support.hpp"
+#include "backdrive/faults.hpp"
+#include "backdrive/robots/model.hpp"
+#include "backdrive/trajectory/min_jerk.hpp"
+#include "backdrive/types.hpp"
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+namespace backdrive::controllers::mic {
+
+/// Which minimum-jerk law gives the reference distance.
+enum class ReferenceForm {
+  kFeedForward,  // 002 eq. (13): the closed-form quintic in τ = (t − t₀)/(t_f − t₀)
+  kFeedback,     // 002 eq. (14): the Hoff-Arbib generator, stepped every tick
+};
+
+/// The reference distance to the target and its approach speed (−ḋ_r ≥ 0 on an unperturbed move).
+struct Reference {
+  double distance = 0.0;        // d_r or ϑ_r [m or rad]
+  double approach_speed = 0.0;  // ẋ_r of 002 eq. (13)/(14) in the eq. (12) convention [m/s or rad/s]
+};
+
+/// One distance's minimum-jerk reference from d₀ at t₀ to 0 at t_f, 002 eq. (13) or (14).
+class DistanceReference {
+ public:
+  explicit DistanceReference(ReferenceForm form = ReferenceForm::kFeedForward, double period_s = 0.001) noexcept
+      : form_(form), generator_(period_s) {}
+
+  /// Start from rest at distance d0 (>= 0) at t0, reaching zero at tf (> t0).
+  void start(double d0, double t0_s, double tf_s) noexcept {
+    d0_ = std::isfinite(d0) && d0 > 0.0 ? d0 : 0.0;
+    t0_ = t0_s;
+    tf_ = tf_s > t0_s ? tf_s : t0_s + 1e-3;
+    Vector1 from = Vector1::Zero(), to = Vector1::Constant(d0_);  // Q: the distance covered (002 eq. 14)
+    generator_.start(from, to, t0_, tf_);
+    now_ = {d0_, 0.0};
+  }
+
+  /// The reference at loop time t_s (called once per tick, t non-decreasing).
+  const Reference& advance(double t_s) noexcept {
+    if (form_ == ReferenceForm::kFeedForward) {
+      const double tau = (t_s - t0_) / (tf_ - t0_);  // 002 eq. (13), τ corrected (shared/papers/README.md)
+      const MinJerkProfile p = min_jerk_profile(tau);
+      now_.distance = d0_ * (1.0 - p.s);  // x(t₀)(1 − 10τ³ + 15τ⁴ − 6τ⁵)
+      now_.approach_speed = tau > 0.0 && tau < 1.0 ? d0_ * p.ds / (tf_ - t0_) : 0.0;
+    } else {
+      // 002 eq. (14): the generator's first state is the distance covered, the second its rate.
+      while (generator_.time() + 0.5 * generator_.period() <= t_s && !generator_.finished()) generator_.step();
+      const MinJerkSample<1>& q = generator_.state();
+      now_.distance = std::max(0.0, d0_ - q.position[0]);
+      now_.approach_speed = generator_.finished() ? 0.0 : q.velocity[0];
+    }
+    return now_;
+  }
+
+  const Reference& reference() const noexcept { return now_; }
+  double start_distance() const noexcept { return d0_; }
+  double start_time() const noexcept { return t0_; }
+  double end_time() const noexcept { return tf_; }
+  ReferenceForm form() const noexcept { return form_; }
+
+ private:
+  ReferenceForm form_;
+  HoffArbibGenerator<1> generator_;
+  double d0_ = 0.0, t0_ = 0.0, tf_ = 1e-3;
+  Reference now_{};
+};
+
+/// 002 eq. (17) with its parameters as rates (η_p = decay·Δt, K_0 = gain·Δt).
+struct AdaptiveStiffnessParams {
+  double initial = 100.0;  // K_x at the first move [N/m or N·m/rad]
+  double gain = 0.0;       // K_0/Δt [N/m per m of lag per s]; 0: K_x stays at `initial`
+  double decay = 0.0;      // η_p/Δt [1/s]; 0: no decay
+  double epsilon = 0.0;    // ε [m or rad]: the lag below which K_x only decays
+  double max = 1e4;        // upper bound of K_x
+};
+
+/// K_x after one tick of length dt_s with lag e = x − x_r, 002 eq. (17), clamped to [0, max].
+inline double adapt_stiffness(double k_prev, double lag, double dt_s, const AdaptiveStiffnessParams& p) noexcept {
+  if (!std::isfinite(k_prev)) k_prev = p.initial;
+  if (!std::isfinite(lag) || !(dt_s > 0.0) || !std::isfinite(dt_s)) return std::clamp(k_prev, 0.0, p.max);
+  const double eta = std::min(1.0, p.decay * dt_s);
+  double k = (1.0 - eta) * k_prev;
+  if (lag > p.epsilon) k += p.gain * dt_s * std::fabs(lag);  // K_0 |x_r − x|
+  return std::clamp(k, 0.0, p.max);
+}
+
+/// Damping of one distance channel (position: N·s/m, orientation: N·m·s/rad).
+struct AxisDamping {
+  double along = 10.0;   // K_dz: along ψ_z (φ_z) behind the reference
+  double across = 10.0;  // K_d⊥: the viscous medium across the axis, always
+  double fade = 0.002;   // the lag over which the axial damping blends between its two values [m or rad]
+  double ahead = 0.0;    // K_dz while ahead: 0, nothing along the axis (issue 8); = along: 002 eq. (15) as printed
+};
+
+/// The axial part of 002 eq. (15) for lag e, approach speeds of reference and hand, stiffness k.
+inline double axial_support(double lag, double approach_ref, double approach_hand, double k,
+                            const AxisDamping& b) noexcept {
+  const double relative = approach_ref - approach_hand;
+  if (!(lag > 0.0)) return b.ahead * relative;  // ahead of (or at) the reference: no spring
+  const double w = b.fade > 0.0 ? std::min(1.0, lag / b.fade) : 1.0;
+  return k * lag + (b.ahead + w * (b.along - b.ahead)) * relative;
+}
+
+/// A unit vector orthogonal to `a` (unit), chosen as 002 eq. (4)/(9) choose it from
+/// `b × a` when that is well defined, else any (Eigen's unitOrthogonal).
+inline Vector3 cross_axis(const Vector3& b, const Vector3& a) noexcept {
+  const Vector3 c = b.cross(a);
+  const double n = c.norm();
+  if (n > 1e-9 * std::max(1.0, b.norm())) return c / n;
+  return a.unitOrthogonal();
+}
+
+/// The local frame Ψ (002 eq. 4-5) with columns [ψ_x ψ_y ψ_z] for a 3-D position; in
+/// 2-D the columns are [ψ_⊥ ψ_z] with ψ_⊥ = ψ_z turned by +90° (ψ_y of eq. 4 for a hand
+/// in the plane, up to sign); in 1-D, [ψ_z].
+template <int N>
+Matrix<N> psi_frame(const Vector<N>& p_hand, const Vector<N>& psi_z) noexcept {
+  Matrix<N> f;
+  if constexpr (N == 1) {
+    f(0, 0) = psi_z[0];
+  } else if constexpr (N == 2) {
+    f.col(0) = Vector2(-psi_z[1], psi_z[0]);
+    f.col(1) = psi_z;
+  } else {
+    static_assert(N == 3, "positions are 1-, 2- or 3-dimensional");
+    const Vector3 x = cross_axis(p_hand, psi_z);  // 002 eq. (4)
+    f.col(0) = x;
+    f.col(1) = psi_z.cross(x);
+    f.col(2) = psi_z;
+  }
+  return f;
+}
+
+/// The position part of the support (002 eq. 2-5, 12, 15, 16) at one instant.
+template <int N>
+struct PositionSupport {
+  Vector<N> force = Vector<N>::Zero();   // h's force part, world [N]
+  Vector<N> axis = Vector<N>::Zero();    // ψ_z used (unit; the last well-defined at the target)
+  Matrix<N> frame = Matrix<N>::Identity();  // Ψ (columns: the cross axes, then ψ_z)
+  double distance = 0.0;                 // d_h [m]
+  double lag = 0.0;                      // e = d_h − d_r [m]
+  double axial_force = 0.0;              // the ψ_z component of `force` [N]
+  bool behind = false;                   // e > 0: the spring acts
+  bool finite = true;                    // false: a non-finite input; force is zero
+};
+
+/// Distances below this have no direction of their own (002 eq. 3 is 0/0).
+inline constexpr double kMinDirectionDistance = 1e-9;
+
+template <int N>
+PositionSupport<N> position_support(const Vector<N>& p_hand, const Vector<N>& v_hand, const Vector<N>& p_target,
+                                    const Reference& ref, double stiffness, const AxisDamping& b,
+                                    const Vector<N>& fallback_axis) noexcept {
+  PositionSupport<N> s;
+  if (!p_hand.allFinite() || !v_hand.allFinite() || !p_target.allFinite() || !std::isfinite(ref.distance) ||
+      !std::isfinite(ref.approach_speed) || !std::isfinite(stiffness)) {
+    s.finite = false;
+    return s;
+  }
+  const Vector<N> r = p_target - p_hand;
+  s.distance = r.norm();  // 002 eq. (2)
+  if (s.distance > kMinDirectionDistance) {
+    s.axis = r / s.distance;  // 002 eq. (3)
+  } else {
+    const double n = fallback_axis.allFinite() ? fallback_axis.norm() : 0.0;
+    s.axis = n > 0.0 ? Vector<N>(fallback_axis / n) : Vector<N>::Unit(N - 1);
+  }
+  s.frame = psi_frame<N>(p_hand, s.axis);
+  // 002 eq. (12): the velocity in the local frame; (15) there; (16) back.
+  const Vector<N> v_local = s.frame.transpose() * v_hand;
+  Vector<N> h_local = -b.across * v_local;  // the cross axes: the viscous medium
+  s.lag = s.distance - ref.distance;
+  s.behind = s.lag > 0.0;
+  s.axial_force = axial_support(s.lag, ref.approach_speed, v_local[N - 1], stiffness, b);
+  h_local[N - 1] = s.axial_force;
+  s.force = s.frame * h_local;
+  return s;
+}
+
+/// The orientation part (002 eq. 6-12, 15, 16): a torque about φ_z and damping across it.
+struct OrientationSupport {
+  Vector3 torque = Vector3::Zero();     // h's torque part, world [N·m]
+  Vector3 axis = Vector3::UnitZ();      // φ_z used (unit)
+  Matrix3 frame = Matrix3::Identity();  // Φ = [φ_x φ_y φ_z]
+  double angle = 0.0;                   // ϑ_h [rad], in [0, π]
+  double lag = 0.0;                     // ϑ_h − ϑ_r [rad]
+  double axial_torque = 0.0;            // the φ_z component of `torque` [N·m]
+  bool behind = false;
+  bool finite = true;
+};
+
+/// Angles below this have no axis of their own (002 eq. 8 is 0/0).
+inline constexpr double kMinDirectionAngle = 1e-9;
+
+inline OrientationSupport orientation_support(const Matrix3& r_hand, const Vector3& w_hand, const Matrix3& r_target,
+                                              const Vector3& p_hand, const Vector3& p_target, const Reference& ref,
+                                              double stiffness, const AxisDamping& b,
+                                              const Vector3& fallback_axis) noexcept {
+  OrientationSupport s;
+  if (!r_hand.allFinite() || !w_hand.allFinite() || !r_target.allFinite() || !p_hand.allFinite() ||
+      !p_target.allFinite() || !std::isfinite(ref.distance) || !std::isfinite(ref.approach_speed) ||
+      !std::isfinite(stiffness)) {
+    s.finite = false;
+    return s;
+  }
+  const Matrix3 r_e = r_target * r_hand.transpose();  // 002 eq. (6)
+  // 002 eq. (7)-(8) through the unit quaternion of R_e (the rotation that takes
+  // the hand's orientation to the target's, about φ_z by ϑ_h ∈ [0, π]).
+  Eigen::Quaterniond q(r_e);
+  q.normalize();
+  if (q.w() < 0.0) q.coeffs() = -q.coeffs();  // the shorter way round: ϑ ≤ π
+  const double sin_half = q.vec().norm();
+  s.angle = 2.0 * std::atan2(sin_half, q.w());
+  if (s.angle > kMinDirectionAngle && sin_half > 0.0) {
+    s.axis = q.vec() / sin_half;
+  } else {
+    const double n = fallback_axis.allFinite() ? fallback_axis.norm() : 0.0;
+    s.axis = n > 0.0 ? Vector3(fallback_axis / n) : Vector3::UnitZ();
+  }
+  const Vector3 x = cross_axis(p_target - p_hand, s.axis);  // 002 eq. (9)
+  s.frame.col(0) = x;
+  s.frame.col(1) = s.axis.cross(x);
+  s.frame.col(2) = s.axis;
+  const Vector3 w_local = s.frame.transpose() * w_hand;  // 002 eq. (12)
+  Vector3 h_local = -b.across * w_local;
+  s.lag = s.angle - ref.distance;
+  s.behind = s.lag > 0.0;
+  s.axial_torque = axial_support(s.lag, ref.approach_speed, w_local[2], stiffness, b);
+  h_local[2] = s.axial_torque;
+  s.torque = s.frame * h_local;  // 002 eq. (16)
+  return s;
+}
+
+/// Scales v down to norm at most `limit` (direction kept); a non-finite v becomes zero.
+template <int N>
+Vector<N> limit_norm(const Vector<N>& v, double limit) noexcept {
+  if (!v.allFinite()) return Vector<N>::Zero();
+  const double n = v.norm();
+  return n > limit && n > 0.0 ? Vector<N>(v * (limit / n)) : v;
+}
+
+}  // namespace backdrive::controllers::mic
+
+namespace backdrive::controllers {
+
+/// The minimal-intervention law on a robot (position task space of the model's
+/// dimension), 002 eq. (2)-(5), (12)-(17). Modes (002 section 3.2): while the
+/// task presents a move (ControlInput::move, target `to`), reaching: the
+/// reference distance starts at the hand's distance when the move appears and
+/// reaches zero move_time_s later (the task's t_m; Params::move_time_s when the
+/// task gives none); without one, free: the viscous medium only (−K_d⊥ v). A
+/// change of mode or target never steps the force: the difference between the
+/// last force and the new one decays linearly over Params::switch_blend_s.
+/// The adaptive stiffness K_x carries over from move to move (002 eq. 17 runs
+/// through the session). |F| is limited to max_force_N, then scaled down (its
+/// direction kept) until no joint of τ = Jᵀ F (+ g) exceeds its peak torque.
+///
+/// ControlOutput: x_ref is the point of the reference sphere (radius d_r about
+/// the target) on the line to the hand, p_t − d_r ψ_z (002 Fig. 2); stiffness
+/// the diagonal of K_x ψ_z ψ_zᵀ in force (zero while ahead); support_force the
+/// axial support f_z ψ_z (world).
+///
+/// Not yet in the factory's table (laws.hpp): on the hand-free demo robots the
+/// adaptive spring winds up while the bare robot lags, then throws it past the
+/// target (docs/controllers/minimal_intervention.md, "What stands").
+template <RobotModel M>
+class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
+ public:
+  static constexpr int kDof = M::kDof;
+  static constexpr int kTask = M::kTaskDim;
+  using Base = Controller<kDof, kTask>;
+  using typename Base::Input;
+  using typename Base::Output;
+  using VecX = Vector<kTask>;
+
+  static constexpr double kMaxStiffness = 1e5;  // N/m: the Params range
+  static constexpr double kMaxDamping = 1e4;    // N·s/m
+
+  struct Params {
+    mic::ReferenceForm reference = mic::ReferenceForm::kFeedForward;
+    mic::AxisDamping damping{};            // K_dz along ψ_z (behind only), K_d⊥ across, the fade
+    mic::AdaptiveStiffnessParams stiffness{100.0, 5000.0, 0.5, 0.005, 1000.0};
+    double move_time_s = 1.5;              // t_f − t₀ when the task gives none [s]
+    double max_force_N = 40.0;             // |F| bound before the safety stage's own
+    double switch_blend_s = 0.05;          // mode and target switches: the force difference decays over this
+    bool gravity_compensation = true;
+
+    void validate(const std::string& file = kParamsInCode) const {
+      detail::check_range(damping.along, file, "controller.mic.damping_along", 0.0, kMaxDamping);
+      detail::check_range(damping.across, file, "controller.mic.damping_across", 0.0, kMaxDamping);
+      detail::check_range(damping.fade, file, "controller.mic.damping_fade_m", 0.0, 1.0);
+      detail::check_range(damping.ahead, file, "controller.mic.damping_ahead", 0.0, kMaxDamping);
+      detail::check_range(stiffness.max, file, "controller.mic.stiffness_max", 0.0, kMaxStiffness);
+      detail::check_range(stiffness.initial, file, "controller.mic.stiffness_initial", 0.0, stiffness.max);
+      detail::check_range(stiffness.gain, file, "controller.mic.stiffness_gain", 0.0, 1e9);
+      detail::check_range(stiffness.decay, file, "controller.mic.stiffness_decay", 0.0, 1e3);
+      detail::check_range(stiffness.epsilon, file, "controller.mic.stiffness_epsilon_m", 0.0, 1.0);
+      detail::check_range(move_time_s, file, "controller.mic.move_time_s", 0.05, 60.0);
+      detail::check_range(max_force_N, file, "controller.mic.max_force_N", 0.0, 1e4);
+      detail::check_range(switch_blend_s, file, "controller.mic.switch_blend_s", 0.0, 5.0);
+    }
+    static Params from_config(const ControllerConfig& cfg) {
+      const config::YamlSection s = cfg.law("mic");
+      s.allow_only({"reference", "damping_along", "damping_across", "damping_fade_m", "damping_ahead", "stiffness_initial",
+                    "stiffness_gain", "stiffness_decay", "stiffness_epsilon_m", "stiffness_max", "move_time_s",
+                    "max_force_N", "switch_blend_s", "gravity_compensation"});
+      Params p;
+      const std::string form = s.word_or("reference", "feedforward");
+      if (form == "feedforward") {
+        p.reference = mic::ReferenceForm::kFeedForward;
+      } else if (form == "feedback") {
+        p.reference = mic::ReferenceForm::kFeedback;
+      } else {
+        throw ConfigError(cfg.file, s.element("reference"),
+                          "'" + form + "' is not a reference form (feedforward: 002 eq. 13, feedback: eq. 14)");
+      }
+      p.damping.along = detail::read_number(s, "damping_along", p.damping.along);
+      p.damping.across = detail::read_number(s, "damping_across", p.damping.across);
+      p.damping.fade = detail::read_number(s, "damping_fade_m", p.damping.fade);
+      p.damping.ahead = detail::read_number(s, "damping_ahead", p.damping.ahead);
+      p.stiffness.initial = detail::read_number(s, "stiffness_initial", p.stiffness.initial);
+      p.stiffness.gain = detail::read_number(s, "stiffness_gain", p.stiffness.gain);
+      p.stiffness.decay = detail::read_number(s, "stiffness_decay", p.stiffness.decay);
+      p.stiffness.epsilon = detail::read_number(s, "stiffness_epsilon_m", p.stiffness.epsilon);
+      p.stiffness.max = detail::read_number(s, "stiffness_max", p.stiffness.max);
+      p.move_time_s = detail::read_number(s, "move_time_s", p.move_time_s);
+      p.max_force_N = detail::read_number(s, "max_force_N", p.max_force_N);
+      p.switch_blend_s = detail::read_number(s, "switch_blend_s", p.switch_blend_s);
+      p.gravity_compensation = s.boolean_or("gravity_compensation", p.gravity_compensation);
+      p.validate(cfg.file);
+      return p;
+    }
+  };
+
+  MinimalIntervention(const M& model, const Params& params)
+      : model_(model), params_(params), reference_(params.reference, 0.001) {
+    params_.validate();
+    stiffness_ = params_.stiffness.initial;
+  }
+
+  void reset(const Input& first) noexcept override {
+    reaching_ = false;
+    stiffness_ = params_.stiffness.initial;
+    last_force_.setZero();
+    blend_offset_.setZero();
+    blend_start_s_ = first.time_s;
+    axis_ = VecX::Unit(kTask - 1);
+    reference_ = mic::DistanceReference(params_.reference, period_s(first));
+  }
+
+  Output update(const Input& in) noexcept override {
+    Output out;
+    const VecX& p = in.task.position;
+    const VecX& v = in.task.velocity;
+    const bool move = in.move.active && in.move.to.allFinite() && p.allFinite();
+    // A new mode or target: start the reference and the force blend.
+    if (move != reaching_ || (move && in.move.to != target_)) {
+      if (move) {
+        target_ = in.move.to;
+        const double t_m = std::isfinite(in.move.move_time_s) && in.move.move_time_s > 0.0 ? in.move.move_time_s
+                                                                                           : params_.move_time_s;
+        reference_ = mic::DistanceReference(params_.reference, period_s(in));
+        reference_.start((target_ - p).norm(), in.time_s, in.time_s + t_m);
+      }
+      reaching_ = move;
+      switch_pending_ = true;
+    }
+    VecX force = VecX::Zero();
+    out.x_ref = in.x_ref;
+    if (reaching_) {
+      const mic::Reference& ref = reference_.advance(in.time_s);
+      const mic::PositionSupport<kTask> s =
+          mic::position_support<kTask>(p, v, target_, ref, stiffness_, params_.damping, axis_);
+      if (s.finite) {
+        axis_ = s.axis;
+        force = s.force;
+        out.x_ref = target_ - ref.distance * s.axis;  // the reference sphere toward the hand (002 Fig. 2)
+        if (s.behind) {
+          out.stiffness = stiffness_ * s.axis.cwiseProduct(s.axis);
+          out.support_force = s.axial_force * s.axis;
+        }
+        stiffness_ = mic::adapt_stiffness(stiffness_, s.lag, period_s(in), params_.stiffness);  // 002 eq. (17)
+      } else {
+        out.fault_bits |= kFaultNaN;
+      }
+    } else if (v.allFinite()) {
+      force = -params_.damping.across * v;  // free: the viscous medium
+    }
+    if (switch_pending_) {
+      blend_offset_ = last_force_ - force;
+      blend_start_s_ = in.time_s;
+      switch_pending_ = false;
+    }
+    if (params_.switch_blend_s > 0.0) {
+      const double f = 1.0 - (in.time_s - blend_start_s_) / params_.switch_blend_s;
+      if (f > 0.0) force += f * blend_offset_;
+    }
+    force = mic::limit_norm<kTask>(force, params_.max_force_N);
+    const Vector<kDof> tau_force = jacobian(model_, in.joint.position).transpose() * force;
+    const Vector<kDof> tau_gravity =
+        params_.gravity_compensation ? gravity(model_, in.joint.position) : Vector<kDof>::Zero();
+    // The force scaled (direction kept) so that no joint asks for more than its peak torque:
+    // the safety stage would refuse it (torque_limit) and stop the robot.
+    const double scale = torque_scale(tau_force, tau_gravity);
+    force *= scale;
+    last_force_ = force;
+    out.tau_joint = scale * tau_force + tau_gravity;
+    if (!out.tau_joint.allFinite()) {
+      out.tau_joint.setZero();
+      last_force_.setZero();
+      out.fault_bits |= kFaultNaN;
+    }
+    if (!out.x_ref.allFinite()) out.x_ref = VecX::Zero();
+    return out;
+  }
+
+  const Params& params() const noexcept { return params_; }
+  double stiffness() const noexcept { return stiffness_; }
+  const mic::DistanceReference& reference() const noexcept { return reference_; }
+  bool reaching() const noexcept { return reaching_; }
+
+ private:
+  /// The largest s in [0, 1] with |s·τ_F,i + g_i| ≤ τ_peak,i on every joint (0 when gravity alone exceeds one).
+  double torque_scale(const Vector<kDof>& tau_force, const Vector<kDof>& tau_gravity) const noexcept {
+    double s = 1.0;
+    for (int i = 0; i < kDof; ++i) {
+      double lim = model_.limits.tau_peak[i];
+      if (!(lim > 0.0)) lim = model_.limits.tau_continuous[i];
+      if (!(lim > 0.0) || !std::isfinite(lim) || tau_force[i] == 0.0) continue;
+      const double room = (tau_force[i] > 0.0 ? lim - tau_gravity[i] : lim + tau_gravity[i]) / std::fabs(tau_force[i]);
+      s = std::min(s, std::max(0.0, room));
+    }
+    return std::isfinite(s) ? s : 0.0;
+  }
+
+  static double period_s(const Input& in) noexcept {
+    const double dt = in.period.count();
+    return std::isfinite(dt) && dt > 0.0 && dt < 1.0 ? dt : 0.001;
+  }
+
+  M model_;
+  Params params_;
+  mic::DistanceReference reference_;
+  double stiffness_ = 0.0;
+  bool reaching_ = false;
+  bool switch_pending_ = false;
+  VecX target_ = VecX::Zero();
+  VecX axis_ = VecX::Unit(kTask - 1);
+  VecX last_force_ = VecX::Zero();
+  VecX blend_offset_ = VecX::Zero();
+  double blend_start_s_ = 0.0;
+};
+
+}  // namespace backdrive::controllers

@@ -1,0 +1,467 @@
+// The minimal-intervention controller (002 eq. 2-17; controllers/minimal_intervention.hpp):
+// the reference distance in both forms (13)/(14), the adaptive stiffness (17)
+// against its closed-form rates, the support of (15) in each region, the
+// degenerate cases 002 leaves open (the hand at the target, eq. 4 at the
+// origin, eq. 8 at ϑ = 0 and ϑ = π), seeded property tests over thousands of
+// random states, and the law on 000's MIT-MANUS (a switch never steps the
+// force, no allocation, the `controller: mic:` map).
+#define CTL_TEST_COUNT_ALLOCATIONS
+#include "test_ctl_model.hpp"
+
+#include "backdrive/controllers/minimal_intervention.hpp"
+#include "backdrive/robots/load.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <numbers>
+#include <random>
+
+using namespace backdrive;
+using namespace backdrive::controllers;
+
+namespace {
+
+const robots::FiveBar& manus() {
+  static const robots::FiveBar m = robots::load_model<robots::FiveBar>(
+      std::filesystem::path(BACKDRIVE_SOURCE_DIR) / "robots" / "manus_000.yaml");
+  return m;
+}
+
+// ---- the reference distance, 002 eq. (13) and (14)
+
+TEST(MicReference, FeedForwardIsTheQuinticAndItsApproachSpeed) {
+  mic::DistanceReference r(mic::ReferenceForm::kFeedForward);
+  const double d0 = 0.14, t0 = 2.0, tf = 4.0;
+  r.start(d0, t0, tf);
+  EXPECT_DOUBLE_EQ(r.advance(t0).distance, d0);
+  EXPECT_DOUBLE_EQ(r.advance(t0).approach_speed, 0.0);
+  EXPECT_NEAR(r.advance(3.0).distance, 0.5 * d0, 1e-15);
+  EXPECT_NEAR(r.advance(3.0).approach_speed, 1.875 * d0 / (tf - t0), 1e-12);  // the peak, 15/8 d0/T
+  EXPECT_DOUBLE_EQ(r.advance(tf).distance, 0.0);
+  EXPECT_DOUBLE_EQ(r.advance(tf + 1.0).approach_speed, 0.0);
+  // the approach speed is −ḋ_r (the eq. 12 convention), never negative
+  for (double t = t0 + 0.01; t < tf - 0.01; t += 0.05) {
+    const double h = 1e-6;
+    mic::DistanceReference a = r;
+    const double numeric = -(a.advance(t + h).distance - r.advance(t - h).distance) / (2.0 * h);
+    EXPECT_NEAR(r.advance(t).approach_speed, numeric, 1e-7) << t;
+    EXPECT_GE(r.advance(t).approach_speed, 0.0);
+  }
+}
+
+TEST(MicReference, FeedbackFormFollowsTheClosedFormUnperturbed) {
+  const double dt = 0.001, d0 = 0.2, t0 = 0.5, tf = 2.0;
+  mic::DistanceReference ff(mic::ReferenceForm::kFeedForward, dt), fb(mic::ReferenceForm::kFeedback, dt);
+  ff.start(d0, t0, tf);
+  fb.start(d0, t0, tf);
+  double worst = 0.0, worst_speed = 0.0;
+  for (int k = 0; k <= 2000; ++k) {
+    const double t = t0 + k * dt;
+    const auto a = ff.advance(t);
+    const auto b = fb.advance(t);
+    worst = std::max(worst, std::fabs(a.distance - b.distance));
+    worst_speed = std::max(worst_speed, std::fabs(a.approach_speed - b.approach_speed));
+  }
+  EXPECT_LT(worst, 1e-6 * d0);
+  EXPECT_LT(worst_speed, 1e-4 * d0);
+  EXPECT_NEAR(fb.reference().distance, 0.0, 1e-12);
+  EXPECT_EQ(fb.reference().approach_speed, 0.0);
+}
+
+TEST(MicReference, BadStartsGiveAZeroReferenceNotANaN) {
+  mic::DistanceReference r;
+  r.start(std::numeric_limits<double>::quiet_NaN(), 0.0, 1.0);
+  EXPECT_EQ(r.advance(0.5).distance, 0.0);
+  r.start(0.1, 1.0, 1.0);  // no time: a 1 ms move
+  EXPECT_TRUE(std::isfinite(r.advance(1.0005).distance));
+  EXPECT_EQ(r.advance(2.0).distance, 0.0);
+}
+
+// ---- the adaptive stiffness, 002 eq. (17)
+
+TEST(MicStiffness, RisesByK0TimesTheLagAndDecaysByEta) {
+  mic::AdaptiveStiffnessParams p{100.0, 25000.0, 0.5, 0.005, 1000.0};
+  const double dt = 0.001;
+  // behind by more than ε: K ← (1 − η_p) K + K_0 |e|, η_p = 0.5·dt, K_0 = 25000·dt
+  EXPECT_DOUBLE_EQ(mic::adapt_stiffness(100.0, 0.01, dt, p), (1.0 - 0.5 * dt) * 100.0 + 25000.0 * dt * 0.01);
+  // within ε (and ahead): decay only
+  EXPECT_DOUBLE_EQ(mic::adapt_stiffness(100.0, 0.004, dt, p), (1.0 - 0.5 * dt) * 100.0);
+  EXPECT_DOUBLE_EQ(mic::adapt_stiffness(100.0, -0.05, dt, p), (1.0 - 0.5 * dt) * 100.0);
+  // the fixed point of a constant lag e: K* = gain·|e|/decay (here 500 N/m for 1 cm), below the bound
+  double k = 100.0;
+  for (int i = 0; i < 40000; ++i) k = mic::adapt_stiffness(k, 0.01, dt, p);
+  EXPECT_NEAR(k, 25000.0 * 0.01 / 0.5, 0.5);
+  // and the bound holds
+  for (int i = 0; i < 40000; ++i) k = mic::adapt_stiffness(k, 0.1, dt, p);
+  EXPECT_DOUBLE_EQ(k, 1000.0);
+  // non-finite inputs: no NaN
+  EXPECT_TRUE(std::isfinite(mic::adapt_stiffness(std::numeric_limits<double>::quiet_NaN(), 0.01, dt, p)));
+  EXPECT_DOUBLE_EQ(mic::adapt_stiffness(200.0, std::numeric_limits<double>::infinity(), dt, p), 200.0);
+}
+
+// ---- the support, 002 eq. (15)-(16)
+
+constexpr mic::AxisDamping kDamping{10.0, 8.0, 0.002};
+
+TEST(MicSupport, AheadOfTheReferenceNothingAlongTheAxisOnlyTheMediumAcross) {
+  const Vector2 target(0.0, 0.7), hand(0.0, 0.6), v(0.05, 0.3);
+  const mic::Reference ref{0.12, 0.2};  // the hand is 0.10 m away: ahead by 2 cm
+  const auto s = mic::position_support<2>(hand, v, target, ref, 500.0, kDamping, Vector2::UnitY());
+  ASSERT_TRUE(s.finite);
+  EXPECT_FALSE(s.behind);
+  EXPECT_NEAR(s.lag, -0.02, 1e-15);
+  EXPECT_EQ(s.axial_force, 0.0);
+  EXPECT_NEAR(s.force.dot(s.axis), 0.0, 1e-15);
+  EXPECT_NEAR((s.force - Vector2(-8.0 * 0.05, 0.0)).norm(), 0.0, 1e-15);  // −K_d⊥ v⊥
+}
+
+TEST(MicSupport, DampingAheadIsEq15AsPrintedAndBlendsWithoutAStep) {
+  mic::AxisDamping printed = kDamping;
+  printed.ahead = 6.0;
+  const Vector2 target(0.0, 0.7), hand(0.0, 0.6), v(0.0, 0.3);
+  // ahead by 2 cm, faster than the reference: K_da (ẋ_r − ẋ) brakes it
+  const auto s = mic::position_support<2>(hand, v, target, mic::Reference{0.12, 0.2}, 500.0, printed, Vector2::UnitY());
+  EXPECT_NEAR(s.axial_force, 6.0 * (0.2 - 0.3), 1e-12);
+  // either side of e = 0 the force is continuous: K_dz(e) starts at K_da
+  const auto a = mic::position_support<2>(hand, v, target, mic::Reference{0.1 + 1e-12, 0.2}, 500.0, printed,
+                                          Vector2::UnitY());
+  const auto b = mic::position_support<2>(hand, v, target, mic::Reference{0.1 - 1e-12, 0.2}, 500.0, printed,
+                                          Vector2::UnitY());
+  EXPECT_FALSE(a.behind);
+  EXPECT_TRUE(b.behind);
+  EXPECT_NEAR(a.axial_force, b.axial_force, 1e-8);
+  EXPECT_NEAR(a.axial_force, 6.0 * (0.2 - 0.3), 1e-8);
+}
+
+TEST(MicSupport, BehindTheReferenceTheSpringAndTheDamperPushTowardTheTarget) {
+  const Vector2 target(0.1, 0.6), hand(0.0, 0.6), v(0.02, 0.01);
+  const mic::Reference ref{0.07, 0.15};  // 0.10 m away: behind by 3 cm (beyond the fade)
+  const auto s = mic::position_support<2>(hand, v, target, ref, 400.0, kDamping, Vector2::UnitY());
+  EXPECT_TRUE(s.behind);
+  EXPECT_NEAR((s.axis - Vector2::UnitX()).norm(), 0.0, 1e-15);
+  const double expect = 400.0 * 0.03 + 10.0 * (0.15 - 0.02);  // K_x e + K_dz (ẋ_r − ẋ)
+  EXPECT_NEAR(s.axial_force, expect, 1e-12);
+  EXPECT_NEAR(s.force.x(), expect, 1e-12);
+  EXPECT_NEAR(s.force.y(), -8.0 * 0.01, 1e-15);
+  // inside the fade band the damper is scaled (continuity at e = 0)
+  const auto f = mic::position_support<2>(hand, v, target, mic::Reference{0.099, 0.15}, 400.0, kDamping,
+                                          Vector2::UnitY());
+  EXPECT_NEAR(f.axial_force, 400.0 * 0.001 + 0.5 * 10.0 * 0.13, 1e-12);
+}
+
+TEST(MicSupport, AtTheTargetTheLastAxisIsKeptAndNothingIsNaN) {
+  const Vector3 target(0.1, 0.2, 0.3);
+  const auto s = mic::position_support<3>(target, Vector3(0.1, -0.2, 0.05), target, mic::Reference{0.0, 0.0}, 300.0,
+                                          kDamping, Vector3(0.0, 2.0, 0.0));
+  ASSERT_TRUE(s.finite);
+  EXPECT_TRUE(s.force.allFinite());
+  EXPECT_NEAR((s.axis - Vector3::UnitY()).norm(), 0.0, 1e-15);
+  EXPECT_EQ(s.axial_force, 0.0);                                            // d_h = d_r = 0: not behind
+  EXPECT_NEAR((s.frame.transpose() * s.frame - Matrix3::Identity()).norm(), 0.0, 1e-12);
+  // a garbage fallback: still a unit axis
+  const auto g = mic::position_support<3>(target, Vector3::Zero(), target, mic::Reference{0.0, 0.0}, 300.0, kDamping,
+                                          Vector3::Constant(std::numeric_limits<double>::quiet_NaN()));
+  EXPECT_NEAR(g.axis.norm(), 1.0, 1e-15);
+}
+
+TEST(MicSupport, Eq4AtTheOriginAndAlongTheAxisStillGivesAnOrthonormalFrame) {
+  // p_h = 0 and p_h ∥ ψ_z make p_h × ψ_z vanish (002 eq. 4 is 0/0)
+  for (const Vector3& hand : {Vector3(0.0, 0.0, 0.0), Vector3(0.0, 0.0, 0.2)}) {
+    const Vector3 target(0.0, 0.0, 0.5), v(0.1, 0.2, 0.3);
+    const auto s = mic::position_support<3>(hand, v, target, mic::Reference{0.4, 0.1}, 300.0, kDamping,
+                                            Vector3::UnitX());
+    ASSERT_TRUE(s.force.allFinite());
+    EXPECT_NEAR((s.frame.transpose() * s.frame - Matrix3::Identity()).norm(), 0.0, 1e-12);
+    EXPECT_NEAR((s.frame.col(2) - Vector3::UnitZ()).norm(), 0.0, 1e-15);
+    // equal damping on both cross axes: the cross force is −K_d⊥ v⊥ whichever cross axes were chosen
+    EXPECT_NEAR((s.force.head<2>() - (-8.0) * v.head<2>()).norm(), 0.0, 1e-12);
+  }
+  // and a generic hand position gives eq. (4)'s ψ_x = p_h × ψ_z / |…|
+  const Vector3 hand(0.3, 0.1, 0.0), target(0.3, 0.5, 0.2);
+  const auto s = mic::position_support<3>(hand, Vector3::Zero(), target, mic::Reference{0.1, 0.0}, 0.0, kDamping,
+                                          Vector3::UnitX());
+  const Vector3 psi_z = (target - hand).normalized();
+  EXPECT_NEAR((s.frame.col(0) - hand.cross(psi_z).normalized()).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((s.frame.col(1) - psi_z.cross(s.frame.col(0))).norm(), 0.0, 1e-12);
+}
+
+TEST(MicSupport, OrientationAngleAndAxisAgreeWithTheRotationIncludingNearPi) {
+  const Vector3 p(0.1, 0.2, 0.3), pt(0.4, 0.2, 0.3);
+  const Matrix3 hand = Eigen::AngleAxisd(0.3, Vector3(1, 2, 3).normalized()).toRotationMatrix();
+  for (const double angle : {0.7, 2.0, std::numbers::pi - 1e-9, std::numbers::pi}) {
+    const Vector3 axis = Vector3(-1.0, 0.5, 2.0).normalized();
+    const Matrix3 target = Eigen::AngleAxisd(angle, axis).toRotationMatrix() * hand;  // R_e = the turn
+    const auto s = mic::orientation_support(hand, Vector3::Zero(), target, p, pt, mic::Reference{0.0, 0.0}, 10.0,
+                                            kDamping, Vector3::UnitX());
+    ASSERT_TRUE(s.finite) << angle;
+    ASSERT_TRUE(s.torque.allFinite()) << angle;
+    EXPECT_NEAR(s.angle, angle, 1e-7) << angle;
+    // at π the axis is defined up to sign; elsewhere exactly
+    const double along = s.axis.dot(axis);
+    EXPECT_NEAR(std::fabs(along), 1.0, 1e-7) << angle;
+    if (angle < 3.0) {
+      EXPECT_GT(along, 0.0);
+      EXPECT_NEAR(s.axial_torque, 10.0 * angle + 10.0 * 0.0, 1e-9);  // K e, at rest, beyond the fade
+    }
+    EXPECT_NEAR((s.frame.transpose() * s.frame - Matrix3::Identity()).norm(), 0.0, 1e-12);
+  }
+  // ϑ = 0: no axis of its own; the fallback is kept and the torque is the medium's only
+  const Vector3 w(0.1, 0.0, -0.2);
+  const auto z = mic::orientation_support(hand, w, hand, p, pt, mic::Reference{0.0, 0.0}, 10.0, kDamping,
+                                          Vector3::UnitY());
+  EXPECT_NEAR(z.angle, 0.0, 1e-12);
+  EXPECT_NEAR((z.axis - Vector3::UnitY()).norm(), 0.0, 1e-15);
+  EXPECT_EQ(z.axial_torque, 0.0);
+  EXPECT_NEAR((z.torque - (-8.0) * Vector3(w.x(), 0.0, w.z())).norm(), 0.0, 1e-12);
+}
+
+TEST(MicSupport, NonFiniteInputsGiveAZeroWrench) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const auto s = mic::position_support<2>(Vector2(nan, 0.0), Vector2::Zero(), Vector2::Zero(),
+                                          mic::Reference{0.1, 0.0}, 100.0, kDamping, Vector2::UnitX());
+  EXPECT_FALSE(s.finite);
+  EXPECT_TRUE(s.force.isZero(0.0));
+  const auto o = mic::orientation_support(Matrix3::Constant(nan), Vector3::Zero(), Matrix3::Identity(),
+                                          Vector3::Zero(), Vector3::Zero(), mic::Reference{}, 1.0, kDamping,
+                                          Vector3::UnitX());
+  EXPECT_FALSE(o.finite);
+  EXPECT_TRUE(o.torque.isZero(0.0));
+}
+
+// ---- property tests: thousands of seeded random states
+
+template <int N>
+void random_position_states(std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> pos(-1.0, 1.0), vel(-3.0, 3.0), dist(0.0, 1.5), k(0.0, 1e4);
+  const double limit = 40.0;
+  int ahead = 0, behind = 0;
+  for (int i = 0; i < 5000; ++i) {
+    Vector<N> hand, target, v;
+    for (int j = 0; j < N; ++j) {
+      hand[j] = pos(rng);
+      target[j] = pos(rng);
+      v[j] = vel(rng);
+    }
+    if (i % 97 == 0) target = hand;                 // at the target
+    if (i % 89 == 0) hand.setZero();                // at the origin (eq. 4)
+    const mic::Reference ref{dist(rng), vel(rng)};
+    const auto s = mic::position_support<N>(hand, v, target, ref, k(rng), kDamping, Vector<N>::Unit(0));
+    ASSERT_TRUE(s.finite);
+    ASSERT_TRUE(s.force.allFinite()) << i;
+    const Vector<N> f = mic::limit_norm<N>(s.force, limit);
+    ASSERT_LE(f.norm(), limit * (1.0 + 1e-12));
+    ASSERT_NEAR((s.frame.transpose() * s.frame - Matrix<N>::Identity()).norm(), 0.0, 1e-9) << i;
+    if (s.distance <= ref.distance) {
+      ++ahead;
+      ASSERT_NEAR(s.force.dot(s.axis), 0.0, 1e-9 * (1.0 + s.force.norm())) << "force along ψ_z while ahead, " << i;
+      ASSERT_NEAR(f.dot(s.axis), 0.0, 1e-9 * (1.0 + f.norm()));
+    } else {
+      ++behind;
+    }
+  }
+  EXPECT_GT(ahead, 500);
+  EXPECT_GT(behind, 500);
+}
+
+TEST(MicProperty, RandomPositionStatesIn2D) { random_position_states<2>(2002); }
+TEST(MicProperty, RandomPositionStatesIn3D) { random_position_states<3>(3003); }
+TEST(MicProperty, RandomPositionStatesIn1D) { random_position_states<1>(1001); }
+
+TEST(MicProperty, RandomOrientationStates) {
+  std::mt19937 rng(6006);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), ang(0.0, std::numbers::pi), vel(-5.0, 5.0);
+  int ahead = 0;
+  for (int i = 0; i < 5000; ++i) {
+    const Matrix3 rh = Eigen::Quaterniond::UnitRandom().toRotationMatrix();
+    Matrix3 rt = Eigen::Quaterniond::UnitRandom().toRotationMatrix();
+    if (i % 50 == 0) rt = rh;                                                       // ϑ = 0
+    if (i % 50 == 1) rt = Eigen::AngleAxisd(std::numbers::pi, Vector3(u(rng), u(rng), u(rng)).normalized()) * rh;
+    const Vector3 w(vel(rng), vel(rng), vel(rng));
+    const mic::Reference ref{ang(rng), vel(rng)};
+    const auto s = mic::orientation_support(rh, w, rt, Vector3(u(rng), u(rng), u(rng)), Vector3::Zero(), ref,
+                                            100.0 * (1.0 + u(rng)), kDamping, Vector3::UnitZ());
+    ASSERT_TRUE(s.torque.allFinite()) << i;
+    ASSERT_GE(s.angle, 0.0);
+    ASSERT_LE(s.angle, std::numbers::pi + 1e-12);
+    ASSERT_NEAR(s.axis.norm(), 1.0, 1e-12);
+    if (s.angle <= ref.distance) {
+      ++ahead;
+      ASSERT_NEAR(s.torque.dot(s.axis), 0.0, 1e-9 * (1.0 + s.torque.norm())) << i;
+    }
+  }
+  EXPECT_GT(ahead, 500);
+}
+
+// ---- the law on MIT-MANUS
+
+using Mic = MinimalIntervention<robots::FiveBar>;
+
+ControlInput<2, 2> at(const Vector2& p, const Vector2& v, double t) {
+  ControlInput<2, 2> in;
+  const auto ik = inverse_kinematics(manus(), p);
+  EXPECT_TRUE(ik.ok);
+  in.time_s = t;
+  in.joint.position = ik.q;
+  in.joint.velocity = jacobian(manus(), ik.q).inverse() * v;
+  in.task.position = forward_kinematics(manus(), ik.q);
+  in.task.velocity = v;
+  in.x_ref = p;
+  return in;
+}
+
+Mic::Params no_gravity() {
+  Mic::Params p;
+  p.gravity_compensation = false;
+  return p;
+}
+
+const Vector2 kCentre(0.0, 0.5792), kTarget(0.0, 0.4392);
+
+TEST(MicLaw, ALaggingHandIsPushedTowardTheTargetAndAnAheadOneIsLeftAlone) {
+  Mic law(manus(), no_gravity());
+  auto in = at(kCentre, Vector2::Zero(), 0.0);
+  in.move.active = true;
+  in.move.from = kCentre;
+  in.move.to = kTarget;
+  in.move.move_time_s = 2.0;
+  law.reset(in);
+  (void)law.update(in);  // the move starts: d_r = 0.14 m
+  // one second in, the reference is at half the distance; a hand still at the centre lags by 7 cm
+  Mic lagging = law, leading = law;
+  auto late = at(kCentre, Vector2::Zero(), 1.0);
+  late.move = in.move;
+  for (double t = 0.001; t <= 1.0 + 1e-9; t += 0.001) {
+    late.time_s = t;
+    (void)lagging.update(late);
+  }
+  const auto out = lagging.update(late);
+  const Vector2 f = endpoint_force(manus(), late.joint.position, out.tau_joint);
+  EXPECT_LT(f.y(), -5.0) << "pushed toward the target (−y)";
+  EXPECT_NEAR(f.x(), 0.0, 1e-6);
+  EXPECT_GT(lagging.stiffness(), law.stiffness()) << "002 eq. (17): K_x rose while behind";
+  EXPECT_NEAR(out.support_force.y(), f.y(), 1e-6);
+  EXPECT_NEAR((out.x_ref - Vector2(0.0, kTarget.y() + lagging.reference().reference().distance)).norm(), 0.0, 1e-9);
+  // a hand already 2 cm from the target at that time is ahead: no axial force, and K_x decays
+  auto early = at(Vector2(0.0, kTarget.y() + 0.02), Vector2(0.0, -0.05), 0.0);
+  early.move = in.move;
+  for (double t = 0.001; t <= 1.0 + 1e-9; t += 0.001) {
+    early.time_s = t;
+    (void)leading.update(early);
+  }
+  const auto quiet = leading.update(early);
+  const Vector2 g = endpoint_force(manus(), early.joint.position, quiet.tau_joint);
+  EXPECT_NEAR(g.y(), 0.0, 1e-9);
+  EXPECT_TRUE(quiet.support_force.isZero(0.0));
+  EXPECT_LT(leading.stiffness(), law.stiffness());
+}
+
+/// The largest change of the endpoint force from one tick to the next over
+/// free → reaching (target A) → reaching (target B) → free, the hand moving smoothly.
+double worst_force_step(const Mic::Params& p) {
+  Mic law(manus(), p);
+  auto in = at(kCentre, Vector2(0.2, -0.1), 0.0);
+  law.reset(in);
+  Vector2 last = Vector2::Zero();
+  double worst_step = 0.0;
+  const double dt = 0.001;
+  for (int k = 0; k < 6000; ++k) {
+    const double t = k * dt;
+    const Vector2 pos = kCentre + Vector2(0.05 * std::sin(t), -0.1 * std::sin(0.5 * t));
+    const Vector2 vel(0.05 * std::cos(t), -0.05 * std::cos(0.5 * t));
+    in = at(pos, vel, t);
+    in.period = Seconds(dt);
+    in.move.active = (k >= 1000 && k < 5000);
+    in.move.to = k < 3000 ? kTarget : Vector2(0.1, 0.6);
+    in.move.move_time_s = 1.0;
+    const auto out = law.update(in);
+    const Vector2 f = endpoint_force(manus(), in.joint.position, out.tau_joint);
+    if (k > 0) worst_step = std::max(worst_step, (f - last).norm());
+    last = f;
+  }
+  return worst_step;
+}
+
+TEST(MicLaw, SwitchingModeOrTargetNeverStepsTheForce) {
+  Mic::Params p = no_gravity();
+  p.damping.across = 30.0;
+  // Without the blend the target switch steps the force (the spring's lag starts again at zero) ...
+  p.switch_blend_s = 0.0;
+  EXPECT_GT(worst_force_step(p), 10.0) << "N in one tick: the scenario does switch a large force";
+  // ... with it, the difference is spread over switch_blend_s: at most max_force_N per blend, plus
+  // what the smooth motion itself changes in a tick
+  p.switch_blend_s = 0.05;
+  EXPECT_LT(worst_force_step(p), p.max_force_N * 0.001 / p.switch_blend_s + 0.1) << "N per tick";
+}
+
+TEST(MicLaw, UpdateAllocatesNothingAndNeverReturnsNaN) {
+  Mic law(manus(), Mic::Params{});
+  auto in = at(kCentre, Vector2::Zero(), 0.0);
+  law.reset(in);
+  const long before = ctl_test::g_allocations;
+  double sink = 0.0;
+  for (int n = 0; n < 10000; ++n) {
+    in.time_s = n * 0.001;
+    in.task.position = kCentre + Vector2(0.05 * std::sin(n * 0.01), 0.08 * std::cos(n * 0.013));
+    in.task.velocity = Vector2(0.5 * std::cos(n * 0.01), -0.8 * std::sin(n * 0.013));
+    in.move.active = n % 700 < 500;
+    in.move.to = n % 1400 < 700 ? kTarget : kCentre;
+    if (n % 1000 == 999) in.task.position.x() = std::numeric_limits<double>::quiet_NaN();
+    const auto out = law.update(in);
+    EXPECT_TRUE(out.tau_joint.allFinite());
+    sink += out.tau_joint[0];
+  }
+  EXPECT_EQ(ctl_test::g_allocations - before, 0);
+  EXPECT_TRUE(std::isfinite(sink));
+}
+
+// Not yet in the factory's table (laws.hpp): see docs/controllers/minimal_intervention.md.
+TEST(MicLaw, ConfigMap) {
+  ControllerConfig cfg;
+  cfg.file = "robot.yaml";
+  cfg.set("mic", "reference", "feedback");
+  cfg.set("mic", "damping_along", "12");
+  cfg.set("mic", "damping_across", "6");
+  cfg.set("mic", "stiffness_initial", "50");
+  cfg.set("mic", "stiffness_gain", "1000");
+  cfg.set("mic", "stiffness_decay", "0.2");
+  cfg.set("mic", "stiffness_epsilon_m", "0.003");
+  cfg.set("mic", "stiffness_max", "800");
+  cfg.set("mic", "damping_ahead", "4");
+  cfg.set("mic", "gravity_compensation", "false");
+  const auto p = Mic::Params::from_config(cfg);
+  EXPECT_EQ(p.reference, mic::ReferenceForm::kFeedback);
+  EXPECT_DOUBLE_EQ(p.damping.along, 12.0);
+  EXPECT_DOUBLE_EQ(p.damping.across, 6.0);
+  EXPECT_DOUBLE_EQ(p.stiffness.initial, 50.0);
+  EXPECT_DOUBLE_EQ(p.stiffness.gain, 1000.0);
+  EXPECT_DOUBLE_EQ(p.stiffness.decay, 0.2);
+  EXPECT_DOUBLE_EQ(p.stiffness.epsilon, 0.003);
+  EXPECT_DOUBLE_EQ(p.stiffness.max, 800.0);
+  EXPECT_DOUBLE_EQ(p.damping.ahead, 4.0);
+  EXPECT_FALSE(p.gravity_compensation);
+  const std::pair<const char*, const char*> bad_fields[] = {
+      {"reference", "sideways"}, {"damping_along", "-1"}, {"stiffness_max", "-5"}, {"move_time_s", "0"}};
+  for (const auto& [field, value] : bad_fields) {
+    ControllerConfig bad;
+    bad.file = "robot.yaml";
+    bad.set("mic", field, value);
+    try {
+      (void)Mic::Params::from_config(bad);
+      ADD_FAILURE() << field;
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(e.file(), "robot.yaml");
+      EXPECT_EQ(e.element(), std::string("controller.mic.") + field);
+    }
+  }
+  ControllerConfig initial_above_max;
+  initial_above_max.set("mic", "stiffness_initial", "2000");
+  EXPECT_THROW((void)Mic::Params::from_config(initial_above_max), ConfigError);
+}
+
+}  // namespace
