@@ -128,6 +128,19 @@ controller:
     back_wall_stiffness: 1000   # k_bw [N/m], constant (000): a passive arm trails the wall by < 1 cm
     damping: 20                 # b [N·s/m]
     gravity_compensation: true
+  mic:                        # 002 eq. (2)-(17): the minimal-intervention controller (docs/controllers/minimal_intervention.md)
+    reference: feedforward      # eq. (13); feedback: the Hoff-Arbib form, eq. (14)
+    damping_along: 10           # K_dz [N·s/m] along ψ_z, behind the reference only (at least 2ζ√(K_x m_ψ))
+    damping_across: 10          # K_d⊥ [N·s/m]: the viscous medium across ψ_z, always
+    damping_ahead: 0            # along ψ_z while ahead: nothing (= damping_along is eq. 15 as printed)
+    damping_ratio: 1            # ζ of the axial damping on the robot's own inertia along ψ_z
+    stiffness_initial: 100      # K_x [N/m] at the start of a session
+    stiffness_gain: 5000        # K_0/Δt [N/m per m of lag per s]: K_x* = gain·lag/decay (100 N/m at 1 cm)
+    stiffness_decay: 0.5        # η_p/Δt [1/s]
+    stiffness_epsilon_m: 0.005  # ε [m]: below this lag K_x only decays
+    stiffness_max: 1000         # N/m
+    max_force_N: 40             # |F| bound (then scaled to the joints' peak torque)
+    gravity_compensation: true
   passivity:
     controller: false             # observe only: simple impedance on MANUS is passive
     max_damping: 500

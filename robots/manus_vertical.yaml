@@ -78,6 +78,11 @@ controller:
     rolloff_hz: 150
     integral_limit_N: [10, 10, 40]
     gravity_compensation: true
+  mic:                        # 002 eq. (2)-(17) (docs/controllers/minimal_intervention.md)
+    # No hand in this file's plant: eq. (17)'s settled spring, K_x* e = gain·e²/decay,
+    # must beat the arm's and the nut's friction a centimetre from the target.
+    stiffness_gain: 20000
+    gravity_compensation: true
   passivity:
     controller: true
     max_damping: 1000

@@ -85,12 +85,20 @@ TEST(RunAllRobots, EveryLawOnEveryRobotFileCompletesTheClockTask) {
       EXPECT_GE(reaches.size(), 8U) << "the clock task announced too few targets";
       const bool screw = robot == "vertical";
       const bool spring_only = screw && (law == "simple" || law == "joint");
+      // The minimal-intervention law supports a patient who moves; with no hand on the
+      // screw, eq. (17)'s settled spring (K_x* e = gain·e²/decay) meets the nut's 8-11 N
+      // of friction centimetres short of the target, some moves not at all
+      // (docs/controllers/minimal_intervention.md): there the run is checked (completed,
+      // no fault, every tick), not the reach.
+      const bool cooperative_on_bare_screw = screw && law == "mic";
       const double reach_m = screw && law == "force-feedback" ? 0.03 : 0.01;
       for (const auto& re : reaches) {
         SCOPED_TRACE("P" + std::to_string(re.point) + " announced at " + std::to_string(re.time_s) + " s");
         const bool off_centre_height = re.point == 2 || re.point == 4;  // vertical.yaml: P2 up, P4 down
         if (spring_only && off_centre_height) {
           EXPECT_GT(re.closest_m, 0.05) << "the 100 N/m spring moved the handle through the screw's friction";
+        } else if (cooperative_on_bare_screw) {
+          continue;
         } else {
           EXPECT_LT(re.closest_m, reach_m) << "the handle did not reach the target";
         }

@@ -8,6 +8,7 @@
 #define CTL_TEST_COUNT_ALLOCATIONS
 #include "test_ctl_model.hpp"
 
+#include "backdrive/controllers/factory.hpp"
 #include "backdrive/controllers/minimal_intervention.hpp"
 #include "backdrive/robots/load.hpp"
 
@@ -420,8 +421,10 @@ TEST(MicLaw, UpdateAllocatesNothingAndNeverReturnsNaN) {
   EXPECT_TRUE(std::isfinite(sink));
 }
 
-// Not yet in the factory's table (laws.hpp): see docs/controllers/minimal_intervention.md.
-TEST(MicLaw, ConfigMap) {
+TEST(MicLaw, ConfigMapAndTheTable) {
+  bool listed = false;
+  for (const auto& name : law_names()) listed |= name == "mic";
+  EXPECT_TRUE(listed);
   ControllerConfig cfg;
   cfg.file = "robot.yaml";
   cfg.set("mic", "reference", "feedback");
@@ -433,6 +436,7 @@ TEST(MicLaw, ConfigMap) {
   cfg.set("mic", "stiffness_epsilon_m", "0.003");
   cfg.set("mic", "stiffness_max", "800");
   cfg.set("mic", "damping_ahead", "4");
+  cfg.set("mic", "damping_ratio", "0.7");
   cfg.set("mic", "gravity_compensation", "false");
   const auto p = Mic::Params::from_config(cfg);
   EXPECT_EQ(p.reference, mic::ReferenceForm::kFeedback);
@@ -444,7 +448,11 @@ TEST(MicLaw, ConfigMap) {
   EXPECT_DOUBLE_EQ(p.stiffness.epsilon, 0.003);
   EXPECT_DOUBLE_EQ(p.stiffness.max, 800.0);
   EXPECT_DOUBLE_EQ(p.damping.ahead, 4.0);
+  EXPECT_DOUBLE_EQ(p.damping_ratio, 0.7);
   EXPECT_FALSE(p.gravity_compensation);
+  EXPECT_FALSE(law_adds_gravity<robots::FiveBar>("mic", cfg));
+  ASSERT_NE(make_controller("mic", cfg, manus(), 1), nullptr);  // in its passivity layer
+  ASSERT_NE(make_safety("mic", cfg, manus()), nullptr);
   const std::pair<const char*, const char*> bad_fields[] = {
       {"reference", "sideways"}, {"damping_along", "-1"}, {"stiffness_max", "-5"}, {"move_time_s", "0"}};
   for (const auto& [field, value] : bad_fields) {

@@ -6,6 +6,7 @@
 
 #include "backdrive/controllers/channel.hpp"
 #include "backdrive/controllers/force_feedback_impedance.hpp"
+#include "backdrive/controllers/minimal_intervention.hpp"
 #include "backdrive/controllers/natural_admittance.hpp"
 #include "backdrive/controllers/simple_impedance.hpp"
 
@@ -15,7 +16,7 @@
 
 namespace backdrive::controllers {
 
-using Laws = std::tuple<SimpleImpedanceLaw, JointImpedanceLaw, ForceFeedbackLaw, NaturalAdmittanceLaw, ChannelLaw>;
+using Laws = std::tuple<SimpleImpedanceLaw, JointImpedanceLaw, ForceFeedbackLaw, NaturalAdmittanceLaw, ChannelLaw, MicLaw>;
 
 struct LawInfo {
   const char* name;

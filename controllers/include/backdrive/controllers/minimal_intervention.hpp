@@ -323,11 +323,12 @@ namespace backdrive::controllers {
 /// ControlOutput: x_ref is the point of the reference sphere (radius d_r about
 /// the target) on the line to the hand, p_t − d_r ψ_z (002 Fig. 2); stiffness
 /// the diagonal of K_x ψ_z ψ_zᵀ in force (zero while ahead); support_force the
-/// axial support f_z ψ_z (world).
+/// axial support f_z ψ_z as applied (world).
 ///
-/// Not yet in the factory's table (laws.hpp): on the hand-free demo robots the
-/// adaptive spring winds up while the bare robot lags, then throws it past the
-/// target (docs/controllers/minimal_intervention.md, "What stands").
+/// Behind the reference the axial damping is at least 2ζ√(K_x m_ψ) (m_ψ the
+/// robot's inertia along ψ_z, Params::damping_ratio ζ): without it the adapted
+/// spring throws a hand with little damping of its own (a bare robot) past the
+/// reference, where nothing along the axis stops it.
 template <RobotModel M>
 class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
  public:
@@ -348,6 +349,10 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
     double move_time_s = 1.5;              // t_f − t₀ when the task gives none [s]
     double max_force_N = 40.0;             // |F| bound before the safety stage's own
     double switch_blend_s = 0.05;          // mode and target switches: the force difference decays over this
+    // ζ: behind the reference the axial damping is at least 2ζ√(K_x m_ψ), m_ψ = ψ_zᵀ Λ(q) ψ_z the
+    // robot's inertia along the axis, so that the adapted spring does not throw the hand past the
+    // reference (0: damping_along only)
+    double damping_ratio = 1.0;
     bool gravity_compensation = true;
 
     void validate(const std::string& file = kParamsInCode) const {
@@ -363,12 +368,13 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
       detail::check_range(move_time_s, file, "controller.mic.move_time_s", 0.05, 60.0);
       detail::check_range(max_force_N, file, "controller.mic.max_force_N", 0.0, 1e4);
       detail::check_range(switch_blend_s, file, "controller.mic.switch_blend_s", 0.0, 5.0);
+      detail::check_range(damping_ratio, file, "controller.mic.damping_ratio", 0.0, 10.0);
     }
     static Params from_config(const ControllerConfig& cfg) {
       const config::YamlSection s = cfg.law("mic");
       s.allow_only({"reference", "damping_along", "damping_across", "damping_fade_m", "damping_ahead", "stiffness_initial",
                     "stiffness_gain", "stiffness_decay", "stiffness_epsilon_m", "stiffness_max", "move_time_s",
-                    "max_force_N", "switch_blend_s", "gravity_compensation"});
+                    "max_force_N", "switch_blend_s", "damping_ratio", "gravity_compensation"});
       Params p;
       const std::string form = s.word_or("reference", "feedforward");
       if (form == "feedforward") {
@@ -391,6 +397,7 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
       p.move_time_s = detail::read_number(s, "move_time_s", p.move_time_s);
       p.max_force_N = detail::read_number(s, "max_force_N", p.max_force_N);
       p.switch_blend_s = detail::read_number(s, "switch_blend_s", p.switch_blend_s);
+      p.damping_ratio = detail::read_number(s, "damping_ratio", p.damping_ratio);
       p.gravity_compensation = s.boolean_or("gravity_compensation", p.gravity_compensation);
       p.validate(cfg.file);
       return p;
@@ -434,8 +441,17 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
     out.x_ref = in.x_ref;
     if (reaching_) {
       const mic::Reference& ref = reference_.advance(in.time_s);
+      mic::AxisDamping damping = params_.damping;
+      if (params_.damping_ratio > 0.0) {
+        const VecX toward = target_ - p;
+        const double d = toward.norm();
+        const VecX axis = d > mic::kMinDirectionDistance ? VecX(toward / d) : axis_;
+        const double m_axis = axis.dot(task_inertia(model_, in.joint.position) * axis);
+        const double critical = 2.0 * params_.damping_ratio * std::sqrt(std::max(0.0, stiffness_ * m_axis));
+        if (std::isfinite(critical)) damping.along = std::max(damping.along, critical);
+      }
       const mic::PositionSupport<kTask> s =
-          mic::position_support<kTask>(p, v, target_, ref, stiffness_, params_.damping, axis_);
+          mic::position_support<kTask>(p, v, target_, ref, stiffness_, damping, axis_);
       if (s.finite) {
         axis_ = s.axis;
         force = s.force;
@@ -460,7 +476,9 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
       const double f = 1.0 - (in.time_s - blend_start_s_) / params_.switch_blend_s;
       if (f > 0.0) force += f * blend_offset_;
     }
+    const double raw_norm = force.norm();
     force = mic::limit_norm<kTask>(force, params_.max_force_N);
+    const double limited = raw_norm > 0.0 && std::isfinite(raw_norm) ? force.norm() / raw_norm : 1.0;
     const Vector<kDof> tau_force = jacobian(model_, in.joint.position).transpose() * force;
     const Vector<kDof> tau_gravity =
         params_.gravity_compensation ? gravity(model_, in.joint.position) : Vector<kDof>::Zero();
@@ -468,6 +486,7 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
     // the safety stage would refuse it (torque_limit) and stop the robot.
     const double scale = torque_scale(tau_force, tau_gravity);
     force *= scale;
+    out.support_force *= limited * scale;  // the support as it is applied
     last_force_ = force;
     out.tau_joint = scale * tau_force + tau_gravity;
     if (!out.tau_joint.allFinite()) {
@@ -514,6 +533,16 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
   VecX last_force_ = VecX::Zero();
   VecX blend_offset_ = VecX::Zero();
   double blend_start_s_ = 0.0;
+};
+
+/// The law's entry in the factory's table (laws.hpp).
+struct MicLaw {
+  static constexpr const char* kName = "mic";
+  static constexpr const char* kDescription =
+      "minimal-intervention controller: support toward the target only while the hand lags the minimum-jerk "
+      "reference distance, adaptive stiffness, the patient's own path (002 eq. 2-17)";
+  template <RobotModel M>
+  using Type = MinimalIntervention<M>;
 };
 
 }  // namespace backdrive::controllers
