@@ -135,10 +135,13 @@ controller:
     damping_ahead: 0            # along ψ_z while ahead: nothing (= damping_along is eq. 15 as printed)
     damping_ratio: 1            # ζ of the axial damping on the robot's own inertia along ψ_z
     stiffness_initial: 100      # K_x [N/m] at the start of a session
-    stiffness_gain: 5000        # K_0/Δt [N/m per m of lag per s]: K_x* = gain·lag/decay (100 N/m at 1 cm)
-    stiffness_decay: 0.5        # η_p/Δt [1/s]
-    stiffness_epsilon_m: 0.005  # ε [m]: below this lag K_x only decays
-    stiffness_max: 1000         # N/m
+    # K_x* = gain·lag/decay for a steady lag, a force gain·lag²/decay: 5 N at 2.2 mm, enough to
+    # bring a passive arm's 7 N of tone (50 N/m over the 14 cm move) within 5 mm of the target
+    # 1 s after t_f (backdrive-experiments run mic-passive)
+    stiffness_gain: 200000      # K_0/Δt [N/m per m of lag per s]
+    stiffness_decay: 0.2        # η_p/Δt [1/s]: η_p = 2e-4 per tick at 1 kHz
+    stiffness_epsilon_m: 0.001  # ε [m]: below this lag K_x only decays
+    stiffness_max: 2000         # N/m: what 000's MIT-MANUS renders stably (backdrive-experiments run manus-stiffness)
     max_force_N: 40             # |F| bound (then scaled to the joints' peak torque)
     gravity_compensation: true
   passivity:

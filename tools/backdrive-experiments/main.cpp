@@ -46,6 +46,9 @@ const std::vector<Experiment>& registry() {
       {"fig5", "six weeks of therapy (18 sessions of 20 games) on 000's MIT-MANUS for a recovering and a steady "
                "simulated patient: the progressive algorithm lowers t_m and k as the patient improves (000 Fig. 5)",
        &run_fig5},
+      {"mic-passive", "000's MIT-MANUS under the minimal-intervention controller carries a passive arm to the "
+                      "target along the minimum-jerk reference distance, never ahead of it (002 eq. 13-17, Fig. 9-10)",
+       &run_mic_passive},
   };
   return list;
 }

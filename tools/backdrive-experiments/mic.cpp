@@ -1,0 +1,184 @@
+// mic-passive (002 Fig. 9-10, the passive case): the minimal-intervention
+// controller on 000's MIT-MANUS (robots/manus_000.yaml as shipped: its sim:
+// section's sensing, one tick of command latency, a plant 5 % heavier than the
+// model with less Coulomb friction and a Stribeck peak the model lacks; the
+// loop's estimator; the controller.safety supervisor; the law's controller.mic
+// map) carries a passive arm (hal::sim::PassiveArm: 2 kg, 1000 N/m / 20 N·s/m
+// coupling, a 50 N/m / 5 N·s/m pull back to where it started) on one move of
+// the clock task, P1 → P2 (14 cm), t_f − t₀ = 2 s.
+//
+// What is measured comes from the plant, not from the law:
+//   - the hand's distance to the target, d_h, from the plant's true handle;
+//   - the reference distance d_r, recomputed here from 002 eq. (13) with the
+//     move's own start (the first tick the task presents the move) and d₀ the
+//     true distance then;
+//   - the force the robot applies, the plant's motor torque (after the latency
+//     and the current loop) through J⁻ᵀ at the true q, split along ψ_z (from
+//     the true hand toward the target) and across it.
+// Checks (issue 8): reached (d_h ≤ 5 mm at t_f + 1 s), perp_force_ratio (rms
+// across over rms along, < 0.1, while the robot supports: d_h > 5 mm) and
+// lag_ok (d_h ≥ d_r − 1 mm throughout: the controller never pulls the hand
+// ahead of the reference).
+
+#include "experiments.hpp"
+
+#include "backdrive/analysis/clock.hpp"
+#include "backdrive/controllers/law_support.hpp"
+#include "backdrive/controllers/minimal_intervention.hpp"
+#include "backdrive/trajectory/min_jerk.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace backdrive::experiments {
+
+namespace {
+
+using robots::FiveBar;
+using MRig = Rig<FiveBar>;
+using Clock = runtime::ClockTask<2, 2>;
+
+constexpr double kMoveTime_s = 2.0;
+constexpr double kAfter_s = 1.0;      // measured until t_f + 1 s
+constexpr double kReach_m = 0.005;    // issue 8: within 5 mm of the target
+
+struct PassiveRun {
+  double t0_s = std::numeric_limits<double>::quiet_NaN();
+  double d0_m = 0.0;
+  double final_distance_m = 0.0;
+  double min_lag_m = std::numeric_limits<double>::infinity();  // min (d_h − d_r)
+  double along_sq = 0.0, across_sq = 0.0;
+  int support_ticks = 0;
+  double max_force_N = 0.0;
+  bool safe_mode = false;
+  std::vector<double> t, d_hand, d_ref;
+  double ratio() const { return along_sq > 0.0 ? std::sqrt(across_sq / along_sq) : 0.0; }
+};
+
+analysis::ClockSpec one_move_spec(const MRig& rig) {
+  analysis::ClockSpec spec = rig.file.task.clock;  // the file's centre, radius and targets (P1 → P2)
+  spec.move_time_s = kMoveTime_s;
+  spec.reach_timeout_s = 0.0;
+  spec.dwell_time_s = 100.0;  // one move: the rest outlasts the run
+  return spec;
+}
+
+PassiveRun run_passive(MRig& rig, const hal::sim::PassiveArm<2>::Params& arm) {
+  const analysis::ClockSpec spec = one_move_spec(rig);
+  Clock task(spec);
+  const Vector2 centre = analysis::clock_centre<2>(spec);
+  const Vector2 target = analysis::clock_point<2>(spec, centre, 1);
+  MRig::Run run;
+  run.law = "mic";
+  run.environment = std::make_unique<hal::sim::PassiveArm<2>>(arm);
+  run.start = rig.at(centre);
+  run.seconds = kMoveTime_s + kAfter_s + 0.05;
+  run.task = &task;
+  PassiveRun m;
+  bool have_prev = false;
+  Vector2 prev_true = Vector2::Zero();
+  const auto out = rig.run(run, [&](const MRig::View& v, const MRig::Device& d) {
+    const Vector2 p_now = d.plant().handle().position;
+    if (have_prev && v.input.move.active) {
+      // The tick that just ran started where the plant was at the previous call.
+      const double t = v.input.time_s;
+      const double d_h = (target - prev_true).norm();
+      if (!std::isfinite(m.t0_s)) {
+        m.t0_s = t;
+        m.d0_m = d_h;
+      }
+      if (t <= m.t0_s + kMoveTime_s + kAfter_s) {
+        const MinJerkProfile prof = min_jerk_profile((t - m.t0_s) / kMoveTime_s);
+        const double d_r = m.d0_m * (1.0 - prof.s);  // 002 eq. (13)
+        m.min_lag_m = std::min(m.min_lag_m, d_h - d_r);
+        const Vector2 f_motor =
+            controllers::endpoint_force(rig.model, d.plant().state().position, d.plant().motor_torque());
+        m.max_force_N = std::max(m.max_force_N, f_motor.norm());
+        if (d_h > kReach_m) {
+          const Vector2 psi_z = (target - prev_true) / d_h;
+          const double along = f_motor.dot(psi_z);
+          m.along_sq += along * along;
+          m.across_sq += (f_motor - along * psi_z).squaredNorm();
+          ++m.support_ticks;
+        }
+        m.t.push_back(t - m.t0_s);
+        m.d_hand.push_back(d_h);
+        m.d_ref.push_back(d_r);
+      }
+    }
+    prev_true = p_now;
+    have_prev = true;
+    m.final_distance_m = (p_now - target).norm();
+  });
+  m.safe_mode = out.safe_mode;
+  return m;
+}
+
+}  // namespace
+
+Result run_mic_passive(const Options& o) {
+  Result r;
+  r.experiment = "mic-passive";
+  const auto yaml = o.robots_dir / "manus_000.yaml";
+  MRig rig(yaml, o.seed);
+  r.conditions = rig.conditions();
+  const auto law = controllers::MinimalIntervention<FiveBar>::Params::from_config(rig.file.controller);
+  json task;
+  task["task"] = "clock, one move P1 -> P2 (the file's task.clock geometry)";
+  task["move_time_s"] = kMoveTime_s;
+  r.conditions["task"] = task;
+  json lawc;
+  lawc["reference"] = law.reference == controllers::mic::ReferenceForm::kFeedForward ? "feedforward" : "feedback";
+  lawc["damping_along"] = law.damping.along;
+  lawc["damping_across"] = law.damping.across;
+  lawc["damping_ahead"] = law.damping.ahead;
+  lawc["damping_ratio"] = law.damping_ratio;
+  lawc["stiffness_initial"] = law.stiffness.initial;
+  lawc["stiffness_gain"] = law.stiffness.gain;
+  lawc["stiffness_decay"] = law.stiffness.decay;
+  lawc["stiffness_epsilon_m"] = law.stiffness.epsilon;
+  lawc["stiffness_max"] = law.stiffness.max;
+  r.conditions["law"] = lawc;
+  hal::sim::PassiveArm<2>::Params arm;  // 2 kg, 1000 N/m and 20 N·s/m coupling, 50 N/m and 5 N·s/m tone
+  json arm_c;
+  arm_c["type"] = "passive_arm";
+  arm_c["mass"] = arm.mass;
+  arm_c["coupling_stiffness"] = arm.coupling_stiffness;
+  arm_c["coupling_damping"] = arm.coupling_damping;
+  arm_c["rest_stiffness"] = arm.rest_stiffness;
+  arm_c["rest_damping"] = arm.rest_damping;
+  arm_c["rest_position"] = "where the handle starts (P1)";
+  r.conditions["patient"] = arm_c;
+
+  const PassiveRun m = run_passive(rig, arm);
+  r.notes.push_back(fmt("the move: P1 -> P2, d0 = %.3f m, t_f - t0 = %.1f s, from %.3f s", m.d0_m, kMoveTime_s,
+                        m.t0_s));
+  r.notes.push_back(fmt("at t_f + %.0f s the hand is %.2f mm from P2; min (d_h - d_r) over the run %.2f mm",
+                        kAfter_s, 1e3 * m.final_distance_m, 1e3 * m.min_lag_m));
+  r.notes.push_back(fmt("the motors' force: largest %.1f N; across psi_z over along it, rms %.3f (%.0f ticks farther "
+                        "than 5 mm)",
+                        m.max_force_N, m.ratio(), m.support_ticks));
+  if (o.plot) {
+    Plot p;
+    p.title = "minimal-intervention controller, passive arm (002 Fig. 9-10)";
+    p.xlabel = "t - t0 [s]";
+    p.ylabel = "distance to the target [m]";
+    p.series.push_back({"reference d_r (002 eq. 13)", m.t, m.d_ref, "#888888", 1.5, "6,4"});
+    p.series.push_back({"hand d_h (the plant)", m.t, m.d_hand, "#000000", 1.5, ""});
+    r.plot = p;
+  }
+  r.checks.push_back(at_most("reached", m.final_distance_m, kReach_m,
+                             "issue 8: the passive arm within 5 mm of the target by t_f + 1 s (the plant's true "
+                             "handle) [m]"));
+  r.checks.push_back(at_most("perp_force_ratio", m.ratio(), 0.1,
+                             "002 eq. (15): the support acts along psi_z (toward the target); rms of the motors' "
+                             "force across psi_z over rms along it while the hand is farther than 5 mm"));
+  r.checks.push_back(at_least("lag_ok", m.min_lag_m, -0.001,
+                              "002 Fig. 2: the hand is brought to the sphere of radius d_r, not ahead of it; min "
+                              "(d_h - d_r) over the move and 1 s after, d_r from eq. (13) [m], at least -1 mm"));
+  r.checks.push_back(no_safe_stop(int(m.safe_mode)));
+  return r;
+}
+
+}  // namespace backdrive::experiments
