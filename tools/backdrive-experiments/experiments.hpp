@@ -128,6 +128,7 @@ Result run_manus_backdrive(const Options&);
 Result run_channel(const Options&);
 Result run_fig5(const Options&);
 Result run_mic_passive(const Options&);
+Result run_mic_active(const Options&);
 
 void write_svg(const Plot& plot, const std::filesystem::path& file);
 

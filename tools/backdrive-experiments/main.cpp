@@ -49,6 +49,10 @@ const std::vector<Experiment>& registry() {
       {"mic-passive", "000's MIT-MANUS under the minimal-intervention controller carries a passive arm to the "
                       "target along the minimum-jerk reference distance, never ahead of it (002 eq. 13-17, Fig. 9-10)",
        &run_mic_passive},
+      {"mic-active", "000's MIT-MANUS under the minimal-intervention controller leaves a patient who is faster "
+                     "than the reference alone: no force toward the target while ahead, the target reached before "
+                     "t_f (002 eq. 15, Fig. 9-10)",
+       &run_mic_active},
   };
   return list;
 }

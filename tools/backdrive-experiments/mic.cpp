@@ -19,6 +19,13 @@
 // across over rms along, < 0.1, while the robot supports: d_h > 5 mm) and
 // lag_ok (d_h ≥ d_r − 1 mm throughout: the controller never pulls the hand
 // ahead of the reference).
+//
+// mic-active (002 Fig. 9-10, the active case): the same move with a patient
+// faster than the reference (hal::sim::ActivePatient, 15 N, reaching P2 in
+// 0.8 s after a 0.1 s onset, t_f − t₀ = 2 s): support_force_rms_N (the
+// motors' force along ψ_z while the hand is ahead of the reference, d_h < d_r,
+// below 0.5 N: the law leaves a patient who performs well alone) and
+// reached_early (the hand within the clock's hit radius before t_f).
 
 #include "experiments.hpp"
 
@@ -43,7 +50,7 @@ constexpr double kMoveTime_s = 2.0;
 constexpr double kAfter_s = 1.0;      // measured until t_f + 1 s
 constexpr double kReach_m = 0.005;    // issue 8: within 5 mm of the target
 
-struct PassiveRun {
+struct MoveRun {
   double t0_s = std::numeric_limits<double>::quiet_NaN();
   double d0_m = 0.0;
   double final_distance_m = 0.0;
@@ -51,9 +58,13 @@ struct PassiveRun {
   double along_sq = 0.0, across_sq = 0.0;
   int support_ticks = 0;
   double max_force_N = 0.0;
+  double ahead_along_sq = 0.0;  // the motors' force along ψ_z while d_h < d_r
+  int ahead_ticks = 0;
+  double reach_s = std::numeric_limits<double>::infinity();  // first d_h ≤ the hit radius, after t₀
   bool safe_mode = false;
   std::vector<double> t, d_hand, d_ref;
   double ratio() const { return along_sq > 0.0 ? std::sqrt(across_sq / along_sq) : 0.0; }
+  double ahead_rms_N() const { return ahead_ticks > 0 ? std::sqrt(ahead_along_sq / ahead_ticks) : 0.0; }
 };
 
 analysis::ClockSpec one_move_spec(const MRig& rig) {
@@ -64,18 +75,18 @@ analysis::ClockSpec one_move_spec(const MRig& rig) {
   return spec;
 }
 
-PassiveRun run_passive(MRig& rig, const hal::sim::PassiveArm<2>::Params& arm) {
+MoveRun run_move(MRig& rig, std::unique_ptr<hal::sim::Environment<2>> env) {
   const analysis::ClockSpec spec = one_move_spec(rig);
   Clock task(spec);
   const Vector2 centre = analysis::clock_centre<2>(spec);
   const Vector2 target = analysis::clock_point<2>(spec, centre, 1);
   MRig::Run run;
   run.law = "mic";
-  run.environment = std::make_unique<hal::sim::PassiveArm<2>>(arm);
+  run.environment = std::move(env);
   run.start = rig.at(centre);
   run.seconds = kMoveTime_s + kAfter_s + 0.05;
   run.task = &task;
-  PassiveRun m;
+  MoveRun m;
   bool have_prev = false;
   Vector2 prev_true = Vector2::Zero();
   const auto out = rig.run(run, [&](const MRig::View& v, const MRig::Device& d) {
@@ -95,12 +106,17 @@ PassiveRun run_passive(MRig& rig, const hal::sim::PassiveArm<2>::Params& arm) {
         const Vector2 f_motor =
             controllers::endpoint_force(rig.model, d.plant().state().position, d.plant().motor_torque());
         m.max_force_N = std::max(m.max_force_N, f_motor.norm());
+        if (d_h <= spec.hit_radius_m && !std::isfinite(m.reach_s)) m.reach_s = t - m.t0_s;
         if (d_h > kReach_m) {
           const Vector2 psi_z = (target - prev_true) / d_h;
           const double along = f_motor.dot(psi_z);
           m.along_sq += along * along;
           m.across_sq += (f_motor - along * psi_z).squaredNorm();
           ++m.support_ticks;
+          if (d_h < d_r) {
+            m.ahead_along_sq += along * along;
+            ++m.ahead_ticks;
+          }
         }
         m.t.push_back(t - m.t0_s);
         m.d_hand.push_back(d_h);
@@ -151,7 +167,7 @@ Result run_mic_passive(const Options& o) {
   arm_c["rest_position"] = "where the handle starts (P1)";
   r.conditions["patient"] = arm_c;
 
-  const PassiveRun m = run_passive(rig, arm);
+  const MoveRun m = run_move(rig, std::make_unique<hal::sim::PassiveArm<2>>(arm));
   r.notes.push_back(fmt("the move: P1 -> P2, d0 = %.3f m, t_f - t0 = %.1f s, from %.3f s", m.d0_m, kMoveTime_s,
                         m.t0_s));
   r.notes.push_back(fmt("at t_f + %.0f s the hand is %.2f mm from P2; min (d_h - d_r) over the run %.2f mm",
@@ -177,6 +193,66 @@ Result run_mic_passive(const Options& o) {
   r.checks.push_back(at_least("lag_ok", m.min_lag_m, -0.001,
                               "002 Fig. 2: the hand is brought to the sphere of radius d_r, not ahead of it; min "
                               "(d_h - d_r) over the move and 1 s after, d_r from eq. (13) [m], at least -1 mm"));
+  r.checks.push_back(no_safe_stop(int(m.safe_mode)));
+  return r;
+}
+
+Result run_mic_active(const Options& o) {
+  Result r;
+  r.experiment = "mic-active";
+  const auto yaml = o.robots_dir / "manus_000.yaml";
+  MRig rig(yaml, o.seed);
+  r.conditions = rig.conditions();
+  json task;
+  task["task"] = "clock, one move P1 -> P2 (the file's task.clock geometry)";
+  task["move_time_s"] = kMoveTime_s;
+  r.conditions["task"] = task;
+  hal::sim::ActivePatient<2>::Params pp;  // channel's capable patient
+  pp.strength_N = 15.0;
+  pp.onset_delay_s = 0.1;
+  pp.movement_duration_s = 0.8;
+  pp.drift_m = 0.01;
+  pp.tremor_amplitude_N = 0.3;
+  pp.tremor_frequency_hz = 6.0;
+  pp.stiffness = 300.0;
+  pp.damping = 20.0;
+  json pat_c;
+  pat_c["type"] = "patient";
+  pat_c["strength_N"] = pp.strength_N;
+  pat_c["onset_delay_s"] = pp.onset_delay_s;
+  pat_c["movement_duration_s"] = pp.movement_duration_s;
+  pat_c["drift_m"] = pp.drift_m;
+  pat_c["tremor_amplitude_N"] = pp.tremor_amplitude_N;
+  pat_c["tremor_frequency_hz"] = pp.tremor_frequency_hz;
+  pat_c["stiffness"] = pp.stiffness;
+  pat_c["damping"] = pp.damping;
+  r.conditions["patient"] = pat_c;
+  auto patient = std::make_unique<hal::sim::ActivePatient<2>>(pp);
+  patient->reset(o.seed);
+  const MoveRun m = run_move(rig, std::move(patient));
+  r.notes.push_back(fmt("the move: P1 -> P2, d0 = %.3f m, t_f - t0 = %.1f s, from %.3f s", m.d0_m, kMoveTime_s,
+                        m.t0_s));
+  r.notes.push_back(fmt("the patient reached P2 (within the hit radius) %.3f s after t0; ahead of the reference for "
+                        "%.0f ticks, the motors' force along psi_z there rms %.4f N",
+                        m.reach_s, m.ahead_ticks, m.ahead_rms_N()));
+  r.notes.push_back(fmt("the motors' force: largest %.1f N; at t_f + 1 s the hand is %.2f mm from P2", m.max_force_N,
+                        1e3 * m.final_distance_m));
+  if (o.plot) {
+    Plot p;
+    p.title = "minimal-intervention controller, active patient (002 Fig. 9-10)";
+    p.xlabel = "t - t0 [s]";
+    p.ylabel = "distance to the target [m]";
+    p.series.push_back({"reference d_r (002 eq. 13)", m.t, m.d_ref, "#888888", 1.5, "6,4"});
+    p.series.push_back({"hand d_h (the plant)", m.t, m.d_hand, "#000000", 1.5, ""});
+    r.plot = p;
+  }
+  r.checks.push_back(at_most("support_force_rms_N", m.ahead_ticks > 0 ? m.ahead_rms_N() : 1e9, 0.5,
+                             "002 eq. (15): no support while the hand is ahead of the reference; rms of the motors' "
+                             "force along psi_z (after the latency and the current loop, through J^-T at the true q) "
+                             "while d_h < d_r [N] (no tick ahead: fails)"));
+  r.checks.push_back(at_most("reached_early", m.reach_s, kMoveTime_s,
+                             "002 Fig. 9-10: a patient faster than the reference reaches the target before t_f; the "
+                             "first time the true hand is within the clock's hit radius, after t0 [s]"));
   r.checks.push_back(no_safe_stop(int(m.safe_mode)));
   return r;
 }
