@@ -129,6 +129,7 @@ Result run_channel(const Options&);
 Result run_fig5(const Options&);
 Result run_mic_passive(const Options&);
 Result run_mic_active(const Options&);
+Result run_mic_adaptive_stiffness(const Options&);
 
 void write_svg(const Plot& plot, const std::filesystem::path& file);
 

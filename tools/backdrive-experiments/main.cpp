@@ -53,6 +53,10 @@ const std::vector<Experiment>& registry() {
                      "than the reference alone: no force toward the target while ahead, the target reached before "
                      "t_f (002 eq. 15, Fig. 9-10)",
        &run_mic_active},
+      {"mic-adaptive-stiffness", "000's MIT-MANUS under the minimal-intervention controller: the support stiffness "
+                                 "rises while the hand lags and decays while it leads, at the rates eq. (17) "
+                                 "predicts from the measured lag (002 eq. 17)",
+       &run_mic_adaptive_stiffness},
   };
   return list;
 }

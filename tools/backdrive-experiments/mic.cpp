@@ -63,6 +63,7 @@ struct MoveRun {
   double reach_s = std::numeric_limits<double>::infinity();  // first d_h ≤ the hit radius, after t₀
   bool safe_mode = false;
   std::vector<double> t, d_hand, d_ref;
+  std::vector<double> k_law;  // trace of ControlOutput::stiffness: eq. (17)'s K_x before this tick's update
   double ratio() const { return along_sq > 0.0 ? std::sqrt(across_sq / along_sq) : 0.0; }
   double ahead_rms_N() const { return ahead_ticks > 0 ? std::sqrt(ahead_along_sq / ahead_ticks) : 0.0; }
 };
@@ -121,6 +122,7 @@ MoveRun run_move(MRig& rig, std::unique_ptr<hal::sim::Environment<2>> env) {
         m.t.push_back(t - m.t0_s);
         m.d_hand.push_back(d_h);
         m.d_ref.push_back(d_r);
+        m.k_law.push_back(v.output.stiffness.sum());
       }
     }
     prev_true = p_now;
@@ -254,6 +256,121 @@ Result run_mic_active(const Options& o) {
                              "002 Fig. 9-10: a patient faster than the reference reaches the target before t_f; the "
                              "first time the true hand is within the clock's hit radius, after t0 [s]"));
   r.checks.push_back(no_safe_stop(int(m.safe_mode)));
+  return r;
+}
+
+namespace {
+
+/// Eq. (17)'s K_x rate against the one the law shows, over ticks [a, b) of a run: the
+/// prediction starts from the law's K at tick a and steps eq. (17) with the plant's
+/// true lag d_h − d_r of each tick (the law's output at tick k+1 shows K after tick k).
+struct RateComparison {
+  double measured = 0.0, predicted = 0.0;  // K(b) − K(a) [N/m]
+  double ratio() const { return predicted != 0.0 ? measured / predicted : 0.0; }
+};
+
+RateComparison compare_rise(const MoveRun& m, std::size_t a, std::size_t b,
+                            const controllers::mic::AdaptiveStiffnessParams& p, double dt) {
+  RateComparison c;
+  if (b <= a + 1 || b > m.k_law.size()) return c;
+  double k = m.k_law[a];
+  for (std::size_t i = a; i + 1 < b; ++i) k = controllers::mic::adapt_stiffness(k, m.d_hand[i] - m.d_ref[i], dt, p);
+  c.measured = m.k_law[b - 1] - m.k_law[a];
+  c.predicted = k - m.k_law[a];
+  return c;
+}
+
+/// The longest stretch of ticks with a condition, as [first, last + 1).
+template <class Pred>
+std::pair<std::size_t, std::size_t> longest_run(std::size_t n, Pred&& pred) {
+  std::pair<std::size_t, std::size_t> best{0, 0};
+  std::size_t start = 0;
+  bool in = false;
+  for (std::size_t i = 0; i <= n; ++i) {
+    const bool ok = i < n && pred(i);
+    if (ok && !in) start = i;
+    if (!ok && in && i - start > best.second - best.first) best = {start, i};
+    in = ok;
+  }
+  return best;
+}
+
+}  // namespace
+
+Result run_mic_adaptive_stiffness(const Options& o) {
+  Result r;
+  r.experiment = "mic-adaptive-stiffness";
+  const auto yaml = o.robots_dir / "manus_000.yaml";
+  MRig rig(yaml, o.seed);
+  r.conditions = rig.conditions();
+  const auto law = controllers::MinimalIntervention<FiveBar>::Params::from_config(rig.file.controller);
+  const double dt = 1.0 / rig.file.loop.rate_hz;
+  json lawc;
+  lawc["stiffness_initial"] = law.stiffness.initial;
+  lawc["stiffness_gain"] = law.stiffness.gain;
+  lawc["stiffness_decay"] = law.stiffness.decay;
+  lawc["stiffness_epsilon_m"] = law.stiffness.epsilon;
+  lawc["stiffness_max"] = law.stiffness.max;
+  r.conditions["law"] = lawc;
+  r.conditions["runs"] = "mic-passive's passive arm (behind: K_x rises) and mic-active's patient (ahead: K_x decays)";
+
+  // 1. behind: the passive arm, from t0 until K_x nears its bound or the hand nears the target
+  hal::sim::PassiveArm<2>::Params arm;
+  const MoveRun behind = run_move(rig, std::make_unique<hal::sim::PassiveArm<2>>(arm));
+  const double margin = law.stiffness.epsilon + 0.001;  // the law's estimate may differ from the truth by a tick
+  const auto rise = longest_run(behind.k_law.size(), [&](std::size_t i) {
+    return behind.d_hand[i] - behind.d_ref[i] > margin && behind.k_law[i] < 0.9 * law.stiffness.max;
+  });
+  const RateComparison up = compare_rise(behind, rise.first, rise.second, law.stiffness, dt);
+
+  // 2. ahead: the faster patient, while it is well inside the reference sphere
+  hal::sim::ActivePatient<2>::Params pp;
+  pp.strength_N = 15.0;
+  pp.onset_delay_s = 0.1;
+  pp.movement_duration_s = 0.8;
+  pp.drift_m = 0.01;
+  pp.tremor_amplitude_N = 0.3;
+  pp.tremor_frequency_hz = 6.0;
+  pp.stiffness = 300.0;
+  pp.damping = 20.0;
+  auto patient = std::make_unique<hal::sim::ActivePatient<2>>(pp);
+  patient->reset(o.seed);
+  const MoveRun ahead = run_move(rig, std::move(patient));
+  const auto fall = longest_run(ahead.k_law.size(), [&](std::size_t i) {
+    return ahead.d_ref[i] - ahead.d_hand[i] > 0.001 && ahead.k_law[i] > 0.0;
+  });
+  double decay_measured = 0.0, decay_predicted = 0.0, fall_s = 0.0;
+  if (fall.second > fall.first + 1) {
+    const double k_a = ahead.k_law[fall.first], k_b = ahead.k_law[fall.second - 1];
+    fall_s = ahead.t[fall.second - 1] - ahead.t[fall.first];
+    decay_measured = fall_s > 0.0 && k_a > 0.0 && k_b > 0.0 ? -std::log(k_b / k_a) / fall_s : 0.0;
+    decay_predicted = -std::log(1.0 - law.stiffness.decay * dt) / dt;  // 002 eq. (17): (1 − η_p) per tick
+  }
+  const double decay_ratio = decay_predicted > 0.0 ? decay_measured / decay_predicted : 0.0;
+
+  r.notes.push_back(fmt("behind (passive arm): %.3f s to %.3f s after t0, K_x %.0f N/m ->", behind.t[rise.first],
+                        behind.t[rise.second > 0 ? rise.second - 1 : 0], behind.k_law[rise.first]) +
+                    fmt(" %.0f N/m; eq. (17) on the true lag predicts a rise of %.1f N/m, the law rose %.1f N/m",
+                        behind.k_law[rise.second > 0 ? rise.second - 1 : 0], up.predicted, up.measured));
+  r.notes.push_back(fmt("ahead (faster patient): %.3f s for %.3f s, K_x decays at %.4f 1/s", ahead.t[fall.first],
+                        fall_s, decay_measured) +
+                    fmt("; eq. (17) with eta_p = %.2g per tick predicts %.4f 1/s", law.stiffness.decay * dt,
+                        decay_predicted));
+  r.checks.push_back(at_least("k_rises_when_behind", up.measured, 1.0,
+                              "002 eq. (17): K_x grows while the hand lags the reference by more than epsilon; the "
+                              "law's rise over the stretch [N/m]"));
+  r.checks.push_back(within("k_rise_rate_ratio", up.ratio(), 1.0, 0.1,
+                            "issue 8: the law's rise over eq. (17)'s, stepped with the plant's true lag from the "
+                            "law's K_x at the stretch's start (10 %)"));
+  r.checks.push_back(at_least("k_decays_when_ahead", fall_s > 0.0 ? ahead.k_law[fall.first] -
+                                                                       ahead.k_law[fall.second - 1]
+                                                                 : 0.0,
+                              1e-6,
+                              "002 eq. (17): K_x decays by (1 - eta_p) per tick while the hand is ahead; the law's "
+                              "fall over the stretch [N/m]"));
+  r.checks.push_back(within("k_decay_rate_ratio", decay_ratio, 1.0, 0.1,
+                            "issue 8: the law's decay rate -ln(K_b/K_a)/T over eq. (17)'s -ln(1 - eta_p)/dt (10 %)"));
+  r.checks.push_back(no_safe_stop(int(behind.safe_mode) + int(ahead.safe_mode)));
   return r;
 }
 

@@ -322,7 +322,8 @@ namespace backdrive::controllers {
 ///
 /// ControlOutput: x_ref is the point of the reference sphere (radius d_r about
 /// the target) on the line to the hand, p_t − d_r ψ_z (002 Fig. 2); stiffness
-/// the diagonal of K_x ψ_z ψ_zᵀ in force (zero while ahead); support_force the
+/// the diagonal of K_x ψ_z ψ_zᵀ, eq. (17)'s stiffness whether or not the spring
+/// acts this tick (002 Fig. 8 shows it as a bar); support_force the
 /// axial support f_z ψ_z as applied (world).
 ///
 /// Behind the reference the axial damping is at least 2ζ√(K_x m_ψ) (m_ψ the
@@ -456,10 +457,8 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
         axis_ = s.axis;
         force = s.force;
         out.x_ref = target_ - ref.distance * s.axis;  // the reference sphere toward the hand (002 Fig. 2)
-        if (s.behind) {
-          out.stiffness = stiffness_ * s.axis.cwiseProduct(s.axis);
-          out.support_force = s.axial_force * s.axis;
-        }
+        out.stiffness = stiffness_ * s.axis.cwiseProduct(s.axis);  // eq. (17)'s K_x, acting or not (002 Fig. 8)
+        if (s.behind) out.support_force = s.axial_force * s.axis;
         stiffness_ = mic::adapt_stiffness(stiffness_, s.lag, period_s(in), params_.stiffness);  // 002 eq. (17)
       } else {
         out.fault_bits |= kFaultNaN;
