@@ -179,39 +179,13 @@ Result run_channel(const Options& o) {
 
   // 1. the passive patient
   hal::sim::PassiveArm<2>::Params arm;  // 2 kg, 1000 N/m and 20 N·s/m coupling, 50 N/m and 5 N·s/m tone
-  json arm_c;
-  arm_c["type"] = "passive_arm";
-  arm_c["mass"] = arm.mass;
-  arm_c["coupling_stiffness"] = arm.coupling_stiffness;
-  arm_c["coupling_damping"] = arm.coupling_damping;
-  arm_c["rest_stiffness"] = arm.rest_stiffness;
-  arm_c["rest_damping"] = arm.rest_damping;
-  arm_c["rest_position"] = "where the handle starts (P1)";
-  r.conditions["passive_patient"] = arm_c;
+  r.conditions["passive_patient"] = patient_conditions(arm);
   const double passive_s = kInitiationTimeout_s + kMoveTime_s + kHoldAfter_s + 0.1;
   const MoveRun passive = run_move(rig, std::make_unique<hal::sim::PassiveArm<2>>(arm), passive_s);
 
   // 2. the capable patient
-  hal::sim::ActivePatient<2>::Params pp;
-  pp.strength_N = 15.0;
-  pp.onset_delay_s = 0.1;
-  pp.movement_duration_s = 0.8;
-  pp.drift_m = 0.01;
-  pp.tremor_amplitude_N = 0.3;
-  pp.tremor_frequency_hz = 6.0;
-  pp.stiffness = 300.0;
-  pp.damping = 20.0;
-  json pat_c;
-  pat_c["type"] = "patient";
-  pat_c["strength_N"] = pp.strength_N;
-  pat_c["onset_delay_s"] = pp.onset_delay_s;
-  pat_c["movement_duration_s"] = pp.movement_duration_s;
-  pat_c["drift_m"] = pp.drift_m;
-  pat_c["tremor_amplitude_N"] = pp.tremor_amplitude_N;
-  pat_c["tremor_frequency_hz"] = pp.tremor_frequency_hz;
-  pat_c["stiffness"] = pp.stiffness;
-  pat_c["damping"] = pp.damping;
-  r.conditions["capable_patient"] = pat_c;
+  const hal::sim::ActivePatient<2>::Params pp = capable_patient();
+  r.conditions["capable_patient"] = patient_conditions(pp);
   const double capable_s = pp.onset_delay_s + kMoveTime_s + kHoldAfter_s + 0.5;
   auto patient = std::make_unique<hal::sim::ActivePatient<2>>(pp);
   patient->reset(o.seed);

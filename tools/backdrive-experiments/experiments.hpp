@@ -210,6 +210,50 @@ class PushedWall final : public hal::sim::Environment<TaskDim> {
   double surface_, k_, b_, push_, ramp_, dir_;
 };
 
+// ---------------------------------------------------------------- the patients
+
+/// The capable patient of `channel` and the `mic-*` experiments: 15 N, reaching in
+/// 0.8 s after a 0.1 s onset (the moves' t_m is 2 s), a 1 cm drift off the line,
+/// 0.3 N of tremor at 6 Hz, a 300 N/m, 20 N·s/m hand.
+inline hal::sim::ActivePatient<2>::Params capable_patient() {
+  hal::sim::ActivePatient<2>::Params pp;
+  pp.strength_N = 15.0;
+  pp.onset_delay_s = 0.1;
+  pp.movement_duration_s = 0.8;
+  pp.drift_m = 0.01;
+  pp.tremor_amplitude_N = 0.3;
+  pp.tremor_frequency_hz = 6.0;
+  pp.stiffness = 300.0;
+  pp.damping = 20.0;
+  return pp;
+}
+
+/// A patient's parameters for a result's `conditions`.
+inline json patient_conditions(const hal::sim::ActivePatient<2>::Params& pp) {
+  json c;
+  c["type"] = "patient";
+  c["strength_N"] = pp.strength_N;
+  c["onset_delay_s"] = pp.onset_delay_s;
+  c["movement_duration_s"] = pp.movement_duration_s;
+  c["drift_m"] = pp.drift_m;
+  c["tremor_amplitude_N"] = pp.tremor_amplitude_N;
+  c["tremor_frequency_hz"] = pp.tremor_frequency_hz;
+  c["stiffness"] = pp.stiffness;
+  c["damping"] = pp.damping;
+  return c;
+}
+inline json patient_conditions(const hal::sim::PassiveArm<2>::Params& arm) {
+  json c;
+  c["type"] = "passive_arm";
+  c["mass"] = arm.mass;
+  c["coupling_stiffness"] = arm.coupling_stiffness;
+  c["coupling_damping"] = arm.coupling_damping;
+  c["rest_stiffness"] = arm.rest_stiffness;
+  c["rest_damping"] = arm.rest_damping;
+  c["rest_position"] = "where the handle starts (P1)";
+  return c;
+}
+
 // ---------------------------------------------------------------- the rig
 
 template <RobotModel M, class PlantT = hal::sim::Plant<M>>

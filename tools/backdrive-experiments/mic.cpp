@@ -133,41 +133,38 @@ MoveRun run_move(MRig& rig, std::unique_ptr<hal::sim::Environment<2>> env) {
   return m;
 }
 
-}  // namespace
-
-Result run_mic_passive(const Options& o) {
-  Result r;
-  r.experiment = "mic-passive";
-  const auto yaml = o.robots_dir / "manus_000.yaml";
-  MRig rig(yaml, o.seed);
+/// The rig's conditions, the move and the file's controller.mic map in r.conditions; the map.
+controllers::MinimalIntervention<FiveBar>::Params add_conditions(Result& r, const MRig& rig) {
   r.conditions = rig.conditions();
   const auto law = controllers::MinimalIntervention<FiveBar>::Params::from_config(rig.file.controller);
   json task;
   task["task"] = "clock, one move P1 -> P2 (the file's task.clock geometry)";
   task["move_time_s"] = kMoveTime_s;
   r.conditions["task"] = task;
-  json lawc;
-  lawc["reference"] = law.reference == controllers::mic::ReferenceForm::kFeedForward ? "feedforward" : "feedback";
-  lawc["damping_along"] = law.damping.along;
-  lawc["damping_across"] = law.damping.across;
-  lawc["damping_ahead"] = law.damping.ahead;
-  lawc["damping_ratio"] = law.damping_ratio;
-  lawc["stiffness_initial"] = law.stiffness.initial;
-  lawc["stiffness_gain"] = law.stiffness.gain;
-  lawc["stiffness_decay"] = law.stiffness.decay;
-  lawc["stiffness_epsilon_m"] = law.stiffness.epsilon;
-  lawc["stiffness_max"] = law.stiffness.max;
-  r.conditions["law"] = lawc;
+  json c;
+  c["reference"] = law.reference == controllers::mic::ReferenceForm::kFeedForward ? "feedforward" : "feedback";
+  c["damping_along"] = law.damping.along;
+  c["damping_across"] = law.damping.across;
+  c["damping_ahead"] = law.damping.ahead;
+  c["damping_ratio"] = law.damping_ratio;
+  c["stiffness_initial"] = law.stiffness.initial;
+  c["stiffness_gain"] = law.stiffness.gain;
+  c["stiffness_decay"] = law.stiffness.decay;
+  c["stiffness_epsilon_m"] = law.stiffness.epsilon;
+  c["stiffness_max"] = law.stiffness.max;
+  r.conditions["law"] = c;
+  return law;
+}
+
+}  // namespace
+
+Result run_mic_passive(const Options& o) {
+  Result r;
+  r.experiment = "mic-passive";
+  MRig rig(o.robots_dir / "manus_000.yaml", o.seed);
+  add_conditions(r, rig);
   hal::sim::PassiveArm<2>::Params arm;  // 2 kg, 1000 N/m and 20 N·s/m coupling, 50 N/m and 5 N·s/m tone
-  json arm_c;
-  arm_c["type"] = "passive_arm";
-  arm_c["mass"] = arm.mass;
-  arm_c["coupling_stiffness"] = arm.coupling_stiffness;
-  arm_c["coupling_damping"] = arm.coupling_damping;
-  arm_c["rest_stiffness"] = arm.rest_stiffness;
-  arm_c["rest_damping"] = arm.rest_damping;
-  arm_c["rest_position"] = "where the handle starts (P1)";
-  r.conditions["patient"] = arm_c;
+  r.conditions["patient"] = patient_conditions(arm);
 
   const MoveRun m = run_move(rig, std::make_unique<hal::sim::PassiveArm<2>>(arm));
   r.notes.push_back(fmt("the move: P1 -> P2, d0 = %.3f m, t_f - t0 = %.1f s, from %.3f s", m.d0_m, kMoveTime_s,
@@ -202,33 +199,10 @@ Result run_mic_passive(const Options& o) {
 Result run_mic_active(const Options& o) {
   Result r;
   r.experiment = "mic-active";
-  const auto yaml = o.robots_dir / "manus_000.yaml";
-  MRig rig(yaml, o.seed);
-  r.conditions = rig.conditions();
-  json task;
-  task["task"] = "clock, one move P1 -> P2 (the file's task.clock geometry)";
-  task["move_time_s"] = kMoveTime_s;
-  r.conditions["task"] = task;
-  hal::sim::ActivePatient<2>::Params pp;  // channel's capable patient
-  pp.strength_N = 15.0;
-  pp.onset_delay_s = 0.1;
-  pp.movement_duration_s = 0.8;
-  pp.drift_m = 0.01;
-  pp.tremor_amplitude_N = 0.3;
-  pp.tremor_frequency_hz = 6.0;
-  pp.stiffness = 300.0;
-  pp.damping = 20.0;
-  json pat_c;
-  pat_c["type"] = "patient";
-  pat_c["strength_N"] = pp.strength_N;
-  pat_c["onset_delay_s"] = pp.onset_delay_s;
-  pat_c["movement_duration_s"] = pp.movement_duration_s;
-  pat_c["drift_m"] = pp.drift_m;
-  pat_c["tremor_amplitude_N"] = pp.tremor_amplitude_N;
-  pat_c["tremor_frequency_hz"] = pp.tremor_frequency_hz;
-  pat_c["stiffness"] = pp.stiffness;
-  pat_c["damping"] = pp.damping;
-  r.conditions["patient"] = pat_c;
+  MRig rig(o.robots_dir / "manus_000.yaml", o.seed);
+  add_conditions(r, rig);
+  const hal::sim::ActivePatient<2>::Params pp = capable_patient();  // channel's
+  r.conditions["patient"] = patient_conditions(pp);
   auto patient = std::make_unique<hal::sim::ActivePatient<2>>(pp);
   patient->reset(o.seed);
   const MoveRun m = run_move(rig, std::move(patient));
@@ -300,22 +274,15 @@ std::pair<std::size_t, std::size_t> longest_run(std::size_t n, Pred&& pred) {
 Result run_mic_adaptive_stiffness(const Options& o) {
   Result r;
   r.experiment = "mic-adaptive-stiffness";
-  const auto yaml = o.robots_dir / "manus_000.yaml";
-  MRig rig(yaml, o.seed);
-  r.conditions = rig.conditions();
-  const auto law = controllers::MinimalIntervention<FiveBar>::Params::from_config(rig.file.controller);
+  MRig rig(o.robots_dir / "manus_000.yaml", o.seed);
+  const auto law = add_conditions(r, rig);
   const double dt = 1.0 / rig.file.loop.rate_hz;
-  json lawc;
-  lawc["stiffness_initial"] = law.stiffness.initial;
-  lawc["stiffness_gain"] = law.stiffness.gain;
-  lawc["stiffness_decay"] = law.stiffness.decay;
-  lawc["stiffness_epsilon_m"] = law.stiffness.epsilon;
-  lawc["stiffness_max"] = law.stiffness.max;
-  r.conditions["law"] = lawc;
   r.conditions["runs"] = "mic-passive's passive arm (behind: K_x rises) and mic-active's patient (ahead: K_x decays)";
+  hal::sim::PassiveArm<2>::Params arm;
+  r.conditions["passive_patient"] = patient_conditions(arm);
+  r.conditions["capable_patient"] = patient_conditions(capable_patient());
 
   // 1. behind: the passive arm, from t0 until K_x nears its bound or the hand nears the target
-  hal::sim::PassiveArm<2>::Params arm;
   const MoveRun behind = run_move(rig, std::make_unique<hal::sim::PassiveArm<2>>(arm));
   const double margin = law.stiffness.epsilon + 0.001;  // the law's estimate may differ from the truth by a tick
   const auto rise = longest_run(behind.k_law.size(), [&](std::size_t i) {
@@ -324,16 +291,7 @@ Result run_mic_adaptive_stiffness(const Options& o) {
   const RateComparison up = compare_rise(behind, rise.first, rise.second, law.stiffness, dt);
 
   // 2. ahead: the faster patient, while it is well inside the reference sphere
-  hal::sim::ActivePatient<2>::Params pp;
-  pp.strength_N = 15.0;
-  pp.onset_delay_s = 0.1;
-  pp.movement_duration_s = 0.8;
-  pp.drift_m = 0.01;
-  pp.tremor_amplitude_N = 0.3;
-  pp.tremor_frequency_hz = 6.0;
-  pp.stiffness = 300.0;
-  pp.damping = 20.0;
-  auto patient = std::make_unique<hal::sim::ActivePatient<2>>(pp);
+  auto patient = std::make_unique<hal::sim::ActivePatient<2>>(capable_patient());
   patient->reset(o.seed);
   const MoveRun ahead = run_move(rig, std::move(patient));
   const auto fall = longest_run(ahead.k_law.size(), [&](std::size_t i) {
