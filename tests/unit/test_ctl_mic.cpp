@@ -400,6 +400,29 @@ TEST(MicLaw, SwitchingModeOrTargetNeverStepsTheForce) {
   EXPECT_LT(worst_force_step(p), p.max_force_N * 0.001 / p.switch_blend_s + 0.1) << "N per tick";
 }
 
+TEST(MicLaw, ANonFiniteEstimateGivesNoForceAndDoesNotRestartTheMove) {
+  Mic law(manus(), no_gravity());
+  auto in = at(kCentre + Vector2(0.0, -0.01), Vector2::Zero(), 0.5);
+  in.move.active = true;
+  in.move.to = kTarget;
+  in.move.move_time_s = 2.0;
+  law.reset(in);
+  (void)law.update(in);
+  ASSERT_TRUE(law.reaching());
+  const double t0 = law.reference().start_time(), d0 = law.reference().start_distance();
+  auto bad = in;
+  bad.time_s = 0.6;
+  bad.task.position.x() = std::numeric_limits<double>::quiet_NaN();
+  const auto out = law.update(bad);
+  EXPECT_TRUE(out.tau_joint.isZero(0.0));
+  EXPECT_NE(out.fault_bits & kFaultNaN, 0U);
+  EXPECT_TRUE(law.reaching());
+  in.time_s = 0.601;
+  (void)law.update(in);
+  EXPECT_EQ(law.reference().start_time(), t0) << "a NaN tick restarted the reference";
+  EXPECT_EQ(law.reference().start_distance(), d0);
+}
+
 TEST(MicLaw, UpdateAllocatesNothingAndNeverReturnsNaN) {
   Mic law(manus(), Mic::Params{});
   auto in = at(kCentre, Vector2::Zero(), 0.0);

@@ -212,6 +212,17 @@ struct PositionSupport {
 /// Distances below this have no direction of their own (002 eq. 3 is 0/0).
 inline constexpr double kMinDirectionDistance = 1e-9;
 
+/// ψ_z toward the target (002 eq. 3), or the fallback (normalised; the last coordinate
+/// axis when it is unusable) where the hand is at the target.
+template <int N>
+Vector<N> direction_to(const Vector<N>& p_hand, const Vector<N>& p_target, const Vector<N>& fallback_axis) noexcept {
+  const Vector<N> r = p_target - p_hand;
+  const double d = r.norm();
+  if (d > kMinDirectionDistance) return r / d;
+  const double n = fallback_axis.allFinite() ? fallback_axis.norm() : 0.0;
+  return n > 0.0 ? Vector<N>(fallback_axis / n) : Vector<N>::Unit(N - 1);
+}
+
 template <int N>
 PositionSupport<N> position_support(const Vector<N>& p_hand, const Vector<N>& v_hand, const Vector<N>& p_target,
                                     const Reference& ref, double stiffness, const AxisDamping& b,
@@ -222,14 +233,8 @@ PositionSupport<N> position_support(const Vector<N>& p_hand, const Vector<N>& v_
     s.finite = false;
     return s;
   }
-  const Vector<N> r = p_target - p_hand;
-  s.distance = r.norm();  // 002 eq. (2)
-  if (s.distance > kMinDirectionDistance) {
-    s.axis = r / s.distance;  // 002 eq. (3)
-  } else {
-    const double n = fallback_axis.allFinite() ? fallback_axis.norm() : 0.0;
-    s.axis = n > 0.0 ? Vector<N>(fallback_axis / n) : Vector<N>::Unit(N - 1);
-  }
+  s.distance = (p_target - p_hand).norm();                 // 002 eq. (2)
+  s.axis = direction_to<N>(p_hand, p_target, fallback_axis);  // 002 eq. (3)
   s.frame = psi_frame<N>(p_hand, s.axis);
   // 002 eq. (12): the velocity in the local frame; (15) there; (16) back.
   const Vector<N> v_local = s.frame.transpose() * v_hand;
@@ -425,7 +430,13 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
     Output out;
     const VecX& p = in.task.position;
     const VecX& v = in.task.velocity;
-    const bool move = in.move.active && in.move.to.allFinite() && p.allFinite();
+    if (!p.allFinite() || !v.allFinite() || !in.joint.position.allFinite()) {
+      // A non-finite estimate: no force, and the mode, reference and K_x stay as they were
+      // (the safety stage stops the robot on the sensor's fault).
+      out.fault_bits |= kFaultNaN;
+      return out;
+    }
+    const bool move = in.move.active && in.move.to.allFinite();
     // A new mode or target: start the reference and the force blend.
     if (move != reaching_ || (move && in.move.to != target_)) {
       if (move) {
@@ -444,9 +455,7 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
       const mic::Reference& ref = reference_.advance(in.time_s);
       mic::AxisDamping damping = params_.damping;
       if (params_.damping_ratio > 0.0) {
-        const VecX toward = target_ - p;
-        const double d = toward.norm();
-        const VecX axis = d > mic::kMinDirectionDistance ? VecX(toward / d) : axis_;
+        const VecX axis = mic::direction_to<kTask>(p, target_, axis_);
         const double m_axis = axis.dot(task_inertia(model_, in.joint.position) * axis);
         const double critical = 2.0 * params_.damping_ratio * std::sqrt(std::max(0.0, stiffness_ * m_axis));
         if (std::isfinite(critical)) damping.along = std::max(damping.along, critical);
@@ -463,7 +472,7 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
       } else {
         out.fault_bits |= kFaultNaN;
       }
-    } else if (v.allFinite()) {
+    } else {
       force = -params_.damping.across * v;  // free: the viscous medium
     }
     if (switch_pending_) {
