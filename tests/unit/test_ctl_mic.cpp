@@ -205,11 +205,22 @@ TEST(MicSupport, OrientationAngleAndAxisAgreeWithTheRotationIncludingNearPi) {
     // at π the axis is defined up to sign; elsewhere exactly
     const double along = s.axis.dot(axis);
     EXPECT_NEAR(std::fabs(along), 1.0, 1e-7) << angle;
-    if (angle < 3.0) {
+    if (angle < std::numbers::pi) {
       EXPECT_GT(along, 0.0);
       EXPECT_NEAR(s.axial_torque, 10.0 * angle + 10.0 * 0.0, 1e-9);  // K e, at rest, beyond the fade
     }
     EXPECT_NEAR((s.frame.transpose() * s.frame - Matrix3::Identity()).norm(), 0.0, 1e-12);
+  }
+  // exactly π: the turn about −φ_z is the same turn; the axis the previous tick used (the fallback) is kept
+  {
+    const Vector3 axis = Vector3(0.3, -0.4, 0.5).normalized();
+    const Matrix3 target = Eigen::AngleAxisd(std::numbers::pi, axis).toRotationMatrix() * hand;
+    for (const Vector3& previous : {axis, Vector3(-axis)}) {
+      const auto s = mic::orientation_support(hand, Vector3::Zero(), target, p, pt, mic::Reference{0.0, 0.0}, 10.0,
+                                              kDamping, previous);
+      EXPECT_NEAR(s.angle, std::numbers::pi, 1e-7);
+      EXPECT_GT(s.axis.dot(previous), 0.999) << "the axis flipped against the previous tick's";
+    }
   }
   // ϑ = 0: no axis of its own; the fallback is kept and the torque is the medium's only
   const Vector3 w(0.1, 0.0, -0.2);
@@ -252,7 +263,8 @@ void random_position_states(std::uint32_t seed) {
     if (i % 97 == 0) target = hand;                 // at the target
     if (i % 89 == 0) hand.setZero();                // at the origin (eq. 4)
     const mic::Reference ref{dist(rng), vel(rng)};
-    const auto s = mic::position_support<N>(hand, v, target, ref, k(rng), kDamping, Vector<N>::Unit(0));
+    const double s_k = k(rng);
+    const auto s = mic::position_support<N>(hand, v, target, ref, s_k, kDamping, Vector<N>::Unit(0));
     ASSERT_TRUE(s.finite);
     ASSERT_TRUE(s.force.allFinite()) << i;
     const Vector<N> f = mic::limit_norm<N>(s.force, limit);
@@ -264,6 +276,11 @@ void random_position_states(std::uint32_t seed) {
       ASSERT_NEAR(f.dot(s.axis), 0.0, 1e-9 * (1.0 + f.norm()));
     } else {
       ++behind;
+      // behind: K_x e + K_dz(e) (ẋ_r − ẋ) along ψ_z (002 eq. 15), K_dz blended in over the fade
+      const double lag = s.distance - ref.distance;
+      const double w = std::min(1.0, lag / kDamping.fade);
+      const double expect = s_k * lag + w * kDamping.along * (ref.approach_speed - v.dot(s.axis));
+      ASSERT_NEAR(s.force.dot(s.axis), expect, 1e-9 * (1.0 + std::fabs(expect))) << i;
     }
   }
   EXPECT_GT(ahead, 500);

@@ -10,8 +10,8 @@
 // What is measured comes from the plant, not from the law:
 //   - the hand's distance to the target, d_h, from the plant's true handle;
 //   - the reference distance d_r, recomputed here from 002 eq. (13) with the
-//     move's own start (the first tick the task presents the move) and d₀ the
-//     true distance then;
+//     move's own start (the first tick the task presents the move, when the law
+//     starts its reference) and d₀ the true distance then;
 //   - the force the robot applies, the plant's motor torque (after the latency
 //     and the current loop) through J⁻ᵀ at the true q, split along ψ_z (from
 //     the true hand toward the target) and across it.
@@ -88,8 +88,9 @@ MoveRun run_move(MRig& rig, std::unique_ptr<hal::sim::Environment<2>> env) {
   run.seconds = kMoveTime_s + kAfter_s + 0.05;
   run.task = &task;
   MoveRun m;
-  bool have_prev = false;
-  Vector2 prev_true = Vector2::Zero();
+  // The tick that runs starts where the plant was at the previous call; the first starts at P1.
+  bool have_prev = true;
+  Vector2 prev_true = centre;
   const auto out = rig.run(run, [&](const MRig::View& v, const MRig::Device& d) {
     const Vector2 p_now = d.plant().handle().position;
     if (have_prev && v.input.move.active) {
@@ -123,11 +124,11 @@ MoveRun run_move(MRig& rig, std::unique_ptr<hal::sim::Environment<2>> env) {
         m.d_hand.push_back(d_h);
         m.d_ref.push_back(d_r);
         m.k_law.push_back(v.output.stiffness.sum());
+        m.final_distance_m = (p_now - target).norm();  // at the tick's end: t_f + 1 s on the last
       }
     }
     prev_true = p_now;
     have_prev = true;
-    m.final_distance_m = (p_now - target).norm();
   });
   m.safe_mode = out.safe_mode;
   return m;
@@ -237,7 +238,8 @@ namespace {
 
 /// Eq. (17)'s K_x rate against the one the law shows, over ticks [a, b) of a run: the
 /// prediction starts from the law's K at tick a and steps eq. (17) with the plant's
-/// true lag d_h − d_r of each tick (the law's output at tick k+1 shows K after tick k).
+/// true lag d_h − d_r of each later tick (the law's output at tick k shows K_x(t_k),
+/// which holds tick k's lag).
 struct RateComparison {
   double measured = 0.0, predicted = 0.0;  // K(b) − K(a) [N/m]
   double ratio() const { return predicted != 0.0 ? measured / predicted : 0.0; }
@@ -248,7 +250,7 @@ RateComparison compare_rise(const MoveRun& m, std::size_t a, std::size_t b,
   RateComparison c;
   if (b <= a + 1 || b > m.k_law.size()) return c;
   double k = m.k_law[a];
-  for (std::size_t i = a; i + 1 < b; ++i) k = controllers::mic::adapt_stiffness(k, m.d_hand[i] - m.d_ref[i], dt, p);
+  for (std::size_t i = a + 1; i < b; ++i) k = controllers::mic::adapt_stiffness(k, m.d_hand[i] - m.d_ref[i], dt, p);
   c.measured = m.k_law[b - 1] - m.k_law[a];
   c.predicted = k - m.k_law[a];
   return c;
@@ -306,6 +308,11 @@ Result run_mic_adaptive_stiffness(const Options& o) {
   }
   const double decay_ratio = decay_predicted > 0.0 ? decay_measured / decay_predicted : 0.0;
 
+  if (behind.k_law.empty() || ahead.k_law.empty()) {
+    r.notes.push_back("a run presented no move: nothing to compare");
+    r.checks.push_back(at_least("k_rises_when_behind", 0.0, 1.0, "a run presented no move"));
+    return r;
+  }
   r.notes.push_back(fmt("behind (passive arm): %.3f s to %.3f s after t0, K_x %.0f N/m ->", behind.t[rise.first],
                         behind.t[rise.second > 0 ? rise.second - 1 : 0], behind.k_law[rise.first]) +
                     fmt(" %.0f N/m; eq. (17) on the true lag predicts a rise of %.1f N/m, the law rose %.1f N/m",

@@ -176,15 +176,15 @@ inline Vector3 cross_axis(const Vector3& b, const Vector3& a) noexcept {
 }
 
 /// The local frame Ψ (002 eq. 4-5) with columns [ψ_x ψ_y ψ_z] for a 3-D position; in
-/// 2-D the columns are [ψ_⊥ ψ_z] with ψ_⊥ = ψ_z turned by +90° (ψ_y of eq. 4 for a hand
-/// in the plane, up to sign); in 1-D, [ψ_z].
+/// 2-D the columns are [ψ_⊥ ψ_z] with ψ_⊥ = ψ_z turned by −90° (right-handed; ψ_y of
+/// eq. 4 for a hand in the plane, up to sign); in 1-D, [ψ_z].
 template <int N>
 Matrix<N> psi_frame(const Vector<N>& p_hand, const Vector<N>& psi_z) noexcept {
   Matrix<N> f;
   if constexpr (N == 1) {
     f(0, 0) = psi_z[0];
   } else if constexpr (N == 2) {
-    f.col(0) = Vector2(-psi_z[1], psi_z[0]);
+    f.col(0) = Vector2(psi_z[1], -psi_z[0]);  // right-handed: det [ψ_⊥ ψ_z] = +1
     f.col(1) = psi_z;
   } else {
     static_assert(N == 3, "positions are 1-, 2- or 3-dimensional");
@@ -283,6 +283,9 @@ inline OrientationSupport orientation_support(const Matrix3& r_hand, const Vecto
   s.angle = 2.0 * std::atan2(sin_half, q.w());
   if (s.angle > kMinDirectionAngle && sin_half > 0.0) {
     s.axis = q.vec() / sin_half;
+    // At ϑ = π the turn about −φ_z is the same turn, and q.w's sign is noise: keep the
+    // axis the previous tick used (the fallback) so the torque does not flip.
+    if (std::fabs(q.w()) < 1e-12 && fallback_axis.allFinite() && s.axis.dot(fallback_axis) < 0.0) s.axis = -s.axis;
   } else {
     const double n = fallback_axis.allFinite() ? fallback_axis.norm() : 0.0;
     s.axis = n > 0.0 ? Vector3(fallback_axis / n) : Vector3::UnitZ();
@@ -321,8 +324,10 @@ namespace backdrive::controllers {
 /// task gives none); without one, free: the viscous medium only (−K_d⊥ v). A
 /// change of mode or target never steps the force: the difference between the
 /// last force and the new one decays linearly over Params::switch_blend_s.
-/// The adaptive stiffness K_x carries over from move to move (002 eq. 17 runs
-/// through the session). |F| is limited to max_force_N, then scaled down (its
+/// The adaptive stiffness K_x carries over from move to move (frozen between
+/// moves); eq. (17) steps before eq. (15) in each tick, so the force at t_k uses
+/// K_x(t_k). The reference starts when the move is presented (MoveGuidance has
+/// no start time). |F| is limited to max_force_N, then scaled down (its
 /// direction kept) until no joint of τ = Jᵀ F (+ g) exceeds its peak torque.
 ///
 /// ControlOutput: x_ref is the point of the reference sphere (radius d_r about
@@ -453,6 +458,9 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
     out.x_ref = in.x_ref;
     if (reaching_) {
       const mic::Reference& ref = reference_.advance(in.time_s);
+      // 002 eq. (17) first: the support of eq. (15) at t_k uses K_x(t_k), which holds this tick's lag.
+      stiffness_ = mic::adapt_stiffness(stiffness_, (target_ - p).norm() - ref.distance, period_s(in),
+                                        params_.stiffness);
       mic::AxisDamping damping = params_.damping;
       if (params_.damping_ratio > 0.0) {
         const VecX axis = mic::direction_to<kTask>(p, target_, axis_);
@@ -468,7 +476,6 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
         out.x_ref = target_ - ref.distance * s.axis;  // the reference sphere toward the hand (002 Fig. 2)
         out.stiffness = stiffness_ * s.axis.cwiseProduct(s.axis);  // eq. (17)'s K_x, acting or not (002 Fig. 8)
         if (s.behind) out.support_force = s.axial_force * s.axis;
-        stiffness_ = mic::adapt_stiffness(stiffness_, s.lag, period_s(in), params_.stiffness);  // 002 eq. (17)
       } else {
         out.fault_bits |= kFaultNaN;
       }
