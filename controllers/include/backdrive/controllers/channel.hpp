@@ -204,6 +204,9 @@ class BackWallChannel final : public Controller<M::kDof, M::kTaskDim> {
 /// The law's entry in the factory's table (laws.hpp).
 struct ChannelLaw {
   static constexpr const char* kName = "channel";
+  // Assistive: it does work on the hand by design (the assistance), so the
+  // passivity layer observes it but never damps it (factory.hpp, law_supplies_energy).
+  static constexpr bool kSuppliesEnergy = true;
   static constexpr const char* kDescription =
       "back-wall minimum-jerk channel: k_bw behind the wall, no axial force between wall and target, k beyond it "
       "and across the axis (000 eq. 8-10)";

@@ -47,13 +47,27 @@ std::unique_ptr<Controller<M::kDof, M::kTaskDim>> make_law(const std::string& na
   return law;
 }
 
-/// The law wrapped in the passivity layer (observer always; controller if configured).
+/// Whether law `name` supplies energy to the hand by design (an assistive law:
+/// its table entry has kSuppliesEnergy = true). The passivity controller would
+/// damp out exactly that assistance, so for such a law the layer only observes.
+inline bool law_supplies_energy(const std::string& name) {
+  bool supplies = false;
+  (void)visit_law(name, [&](auto tag) {
+    using Tag = decltype(tag);
+    if constexpr (requires { Tag::kSuppliesEnergy; }) supplies = Tag::kSuppliesEnergy;
+  });
+  return supplies;
+}
+
+/// The law wrapped in the passivity layer (observer always; the controller if
+/// configured and the law is not assistive, law_supplies_energy).
 /// `command_latency_ticks`: the device's (Device::command_latency_ticks()).
 template <RobotModel M>
 std::unique_ptr<PassivityLayer<M>> make_controller(const std::string& name, const ControllerConfig& cfg,
                                                    const M& model, int command_latency_ticks) {
   PassivityParams pp = PassivityParams::from_config(cfg);
   pp.command_latency_ticks = command_latency_ticks;
+  if (law_supplies_energy(name)) pp.controller_enabled = false;
   return std::make_unique<PassivityLayer<M>>(model, make_law(name, cfg, model), pp);
 }
 
