@@ -83,6 +83,13 @@ controller:
     # must beat the arm's and the nut's friction a centimetre from the target.
     stiffness_gain: 20000
     gravity_compensation: true
+    # 002 eq. (18)-(21): adaptive arm-weight support along z, in every mode
+    weight_support: true
+    weight_stiffness: 1000    # k_pg, N/m (eq. 20)
+    weight_damping: 50        # k_vg, N·s/m
+    weight_gain: 10           # k_g0 per second (eq. 21): F_gff rises by 10 N/s per N of F_gfb
+    weight_decay: 0.2         # eta_g per second: the support decays ~18 % per second when not needed
+    weight_max_N: 40
   passivity:
     controller: true
     max_damping: 1000

@@ -4,12 +4,14 @@
 // degenerate cases 002 leaves open (the hand at the target, eq. 4 at the
 // origin, eq. 8 at ϑ = 0 and ϑ = π), seeded property tests over thousands of
 // random states, and the law on 000's MIT-MANUS (a switch never steps the
-// force, no allocation, the `controller: mic:` map).
+// force, no allocation, the `controller: mic:` map); the arm-weight support
+// of eq. (18)-(23) on its own and in the law on MIT-MANUS with the vertical module.
 #define CTL_TEST_COUNT_ALLOCATIONS
 #include "test_ctl_model.hpp"
 
 #include "backdrive/controllers/factory.hpp"
 #include "backdrive/controllers/minimal_intervention.hpp"
+#include "backdrive/hal/sim/environment.hpp"
 #include "backdrive/robots/load.hpp"
 
 #include <gtest/gtest.h>
@@ -510,6 +512,161 @@ TEST(MicLaw, ConfigMapAndTheTable) {
   ControllerConfig initial_above_max;
   initial_above_max.set("mic", "stiffness_initial", "2000");
   EXPECT_THROW((void)Mic::Params::from_config(initial_above_max), ConfigError);
+}
+
+// ---- adaptive arm-weight support, 002 eq. (18)-(23)
+
+TEST(MicWeight, ReferenceHeightMovesFromStartToTargetWithTheReferenceDistance) {
+  // 002 eq. (19), its evident intent: h_t + (h0 − h_t)·d_r/d0
+  EXPECT_DOUBLE_EQ(mic::reference_height(0.30, 0.10, 0.14, 0.14), 0.30);
+  EXPECT_DOUBLE_EQ(mic::reference_height(0.30, 0.10, 0.07, 0.14), 0.20);
+  EXPECT_DOUBLE_EQ(mic::reference_height(0.30, 0.10, 0.0, 0.14), 0.10);
+  EXPECT_DOUBLE_EQ(mic::reference_height(0.30, 0.10, 0.2, 0.0), 0.10) << "no start distance: the target's height";
+  EXPECT_DOUBLE_EQ(mic::reference_height(0.30, 0.10, std::nan(""), 0.14), 0.10);
+}
+
+TEST(MicWeight, FeedbackOnlyBelowTheReferenceAndWithoutAStep) {
+  mic::WeightSupportParams p;
+  p.enabled = true;
+  p.stiffness = 1000.0;
+  p.damping = 50.0;
+  p.fade = 0.002;
+  EXPECT_EQ(mic::weight_feedback(-0.01, -0.2, p), 0.0) << "above the reference: nothing (eq. 20)";
+  EXPECT_DOUBLE_EQ(mic::weight_feedback(0.01, -0.1, p), 1000.0 * 0.01 + 50.0 * 0.1);
+  EXPECT_DOUBLE_EQ(mic::weight_feedback(0.01, 0.1, p), 1000.0 * 0.01 - 50.0 * 0.1) << "rising: damped";
+  // falling through the reference height: eq. (20) as printed steps by k_vg·v = 10 N; blended, it does not
+  EXPECT_LT(std::fabs(mic::weight_feedback(1e-6, -0.2, p)), 0.02);
+  EXPECT_EQ(mic::weight_feedback(0.01, std::nan(""), p), 0.0);
+}
+
+TEST(MicWeight, FeedforwardIntegratesTheFeedbackAndDecaysAtEtaG) {
+  mic::WeightSupportParams p;
+  p.enabled = true;
+  p.gain = 10.0;
+  p.decay = 0.2;
+  p.max = 40.0;
+  const double dt = 0.001;
+  // 002 eq. (21): F_gff(t_k) = (1 − η_g) F_gff(t_{k−1}) + k_g0 F_gfb(t_k), η_g = 0.2·dt, k_g0 = 10·dt
+  mic::WeightSupport w{5.0, 0.0};
+  const mic::WeightSupport a = mic::step_weight_support(w, true, 0.004, 0.0, dt, p);
+  EXPECT_DOUBLE_EQ(a.feedback, 4.0);
+  EXPECT_DOUBLE_EQ(a.feedforward, (1.0 - 0.2 * dt) * 5.0 + 10.0 * dt * 4.0);
+  EXPECT_DOUBLE_EQ(a.force(), a.feedforward + 4.0) << "eq. (18)";
+  // above the reference for 1 s: F_gff decays by (1 − η_g)^1000
+  mic::WeightSupport b = w;
+  for (int k = 0; k < 1000; ++k) b = mic::step_weight_support(b, true, -0.01, 0.0, dt, p);
+  EXPECT_NEAR(b.feedforward, 5.0 * std::pow(1.0 - 0.2 * dt, 1000), 1e-12);
+  EXPECT_EQ(b.feedback, 0.0);
+  // free mode (no reference): no feedback, F_gff holds
+  const mic::WeightSupport c = mic::step_weight_support(w, false, 0.05, -0.3, dt, p);
+  EXPECT_EQ(c.feedback, 0.0);
+  EXPECT_EQ(c.feedforward, 5.0);
+  // bounds: F_gff in [0, max], F_g in [0, max]; a non-finite state restarts from `initial`
+  mic::WeightSupport d{39.9, 0.0};
+  d = mic::step_weight_support(d, true, 0.5, 0.0, dt, p);
+  EXPECT_LE(d.feedforward, p.max);
+  EXPECT_LE(d.force(), p.max + 1e-12);
+  const mic::WeightSupport e = mic::step_weight_support(mic::WeightSupport{0.5, 0.0}, true, 0.001, 5.0, dt, p);
+  EXPECT_GE(e.force(), 0.0) << "the support never pulls the arm down";
+  EXPECT_TRUE(std::isfinite(mic::step_weight_support(mic::WeightSupport{std::nan(""), 0.0}, true, 0.0, 0.0, dt, p)
+                                .force()));
+}
+
+TEST(MicWeight, ElbowAndWristShareTheSupportByLambda) {
+  const mic::WeightSplit s = mic::split_weight_support(10.0);  // 002 eq. (22)-(23), λ_e ≈ 0.7
+  EXPECT_DOUBLE_EQ(s.elbow, 7.0);
+  EXPECT_DOUBLE_EQ(s.wrist, 10.0 - 7.0);
+  EXPECT_DOUBLE_EQ(s.elbow + s.wrist, 10.0);
+  const mic::WeightSplit handle = mic::split_weight_support(10.0, 0.0);  // an end-effector robot
+  EXPECT_DOUBLE_EQ(handle.wrist, 10.0);
+  EXPECT_DOUBLE_EQ(mic::split_weight_support(10.0, 3.0).elbow, 10.0) << "λ_e clamped to [0, 1]";
+}
+
+const robots::ManusVertical& manus_vertical() {
+  static const robots::ManusVertical m = robots::load_model<robots::ManusVertical>(
+      std::filesystem::path(BACKDRIVE_SOURCE_DIR) / "robots" / "manus_vertical.yaml");
+  return m;
+}
+
+TEST(MicWeight, TheLawCarriesASaggingArmInEveryModeAndRefusesAPlanarRobot) {
+  using Mic3 = MinimalIntervention<robots::ManusVertical>;
+  Mic3::Params p;
+  p.gravity_compensation = false;
+  p.weight.enabled = true;
+  Mic3 law(manus_vertical(), p);
+  const Vector3 start(0.0, 0.5792, 0.18), target(0.0, 0.4392, 0.18);
+  ControlInput<3, 3> in;
+  in.period = Seconds(0.001);
+  in.task.position = start;
+  const auto ik = inverse_kinematics(manus_vertical(), start);
+  ASSERT_TRUE(ik.ok);
+  in.joint.position = ik.q;
+  in.move.active = true;
+  in.move.from = start;
+  in.move.to = target;
+  in.move.move_time_s = 2.0;
+  law.reset(in);
+  ControlOutput<3, 3> out = law.update(in);  // the move starts with the hand at the target's height
+  EXPECT_EQ(law.weight_support().force(), 0.0);
+  // then the hand sags 1 cm below the (horizontal) reference height for 0.2 s: F_gff rises, F_g pushes up
+  in.task.position.z() = 0.17;
+  for (int k = 1; k <= 200; ++k) {
+    in.time_s = k * 0.001;
+    out = law.update(in);
+  }
+  EXPECT_GT(law.weight_support().feedforward, 15.0) << "eq. (21): k_g0·F_gfb integrated (10/s × 10 N × 0.2 s)";
+  ASSERT_LT(out.support_force.norm(), p.max_force_N) << "(below the |F| bound: nothing scaled)";
+  EXPECT_NEAR(law.weight_support().feedback, p.weight.stiffness * 0.01, 1e-9) << "eq. (20), at rest";
+  // support_force: the weight support up plus eq. (15)'s support along ψ_z (which points a little up here)
+  const Vector3 axial = out.support_force - law.weight_support().force() * Vector3::UnitZ();
+  EXPECT_NEAR(axial.normalized().dot((target - in.task.position).normalized()), 1.0, 1e-9);
+  // free mode: the feed-forward part stays, the feedback part goes
+  const double held = law.weight_support().feedforward;
+  in.move.active = false;
+  for (int k = 201; k <= 400; ++k) {
+    in.time_s = k * 0.001;
+    out = law.update(in);
+  }
+  EXPECT_DOUBLE_EQ(law.weight_support().feedforward, held);
+  EXPECT_EQ(law.weight_support().feedback, 0.0);
+  EXPECT_NEAR(out.support_force.z(), held, 1e-9);
+  // a planar robot has no vertical axis
+  ControllerConfig cfg;
+  cfg.file = "robot.yaml";
+  cfg.set("mic", "weight_support", "true");
+  try {
+    (void)Mic::Params::from_config(cfg);
+    ADD_FAILURE() << "weight_support on a planar robot";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.element(), "controller.mic.weight_support");
+  }
+  cfg.set("mic", "weight_gain", "5");
+  EXPECT_DOUBLE_EQ(Mic3::Params::from_config(cfg).weight.gain, 5.0);
+  EXPECT_TRUE(Mic3::Params::from_config(cfg).weight.enabled);
+}
+
+TEST(MicWeight, AWeakPatientsUncarriedWeightPullsTheHandleDownAndShrinksAsItRecovers) {
+  hal::sim::ActivePatient<3>::Params pp;
+  pp.strength_N = 0.0;  // no voluntary force: only the weight
+  pp.arm_weight_N = 30.0;
+  pp.carried_fraction = 0.6;
+  pp.recovery_per_move = 0.5;
+  hal::sim::ActivePatient<3> patient(pp);
+  patient.reset(7);
+  TaskState<3> h;
+  h.position = Vector3(0.0, 0.5, 0.2);
+  EXPECT_NEAR(patient.force_world(0.0, h).z(), -12.0, 1e-12);
+  patient.set_target(Vector3(0.1, 0.5, 0.2), 0.1);
+  EXPECT_NEAR(patient.unsupported_weight_N(), 6.0, 1e-12) << "half the gap closed";
+  patient.set_target(Vector3(0.0, 0.5, 0.2), 0.2);
+  EXPECT_NEAR(patient.force_world(0.3, h).z(), -3.0, 1e-12);
+  patient.reset(7);
+  EXPECT_NEAR(patient.unsupported_weight_N(), 12.0, 1e-12);
+  hal::sim::ActivePatient<2>::Params flat;
+  flat.arm_weight_N = 30.0;
+  EXPECT_THROW({ hal::sim::ActivePatient<2> planar(flat); }, std::invalid_argument) << "a planar handle: no vertical";
+  pp.carried_fraction = 1.5;
+  EXPECT_THROW({ hal::sim::ActivePatient<3> bad(pp); }, std::invalid_argument);
 }
 
 }  // namespace

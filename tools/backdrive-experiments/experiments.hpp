@@ -130,6 +130,7 @@ Result run_fig5(const Options&);
 Result run_mic_passive(const Options&);
 Result run_mic_active(const Options&);
 Result run_mic_adaptive_stiffness(const Options&);
+Result run_weight_support(const Options&);
 
 void write_svg(const Plot& plot, const std::filesystem::path& file);
 
@@ -215,8 +216,9 @@ class PushedWall final : public hal::sim::Environment<TaskDim> {
 /// The capable patient of `channel` and the `mic-*` experiments: 15 N, reaching in
 /// 0.8 s after a 0.1 s onset (the moves' t_m is 2 s), a 1 cm drift off the line,
 /// 0.3 N of tremor at 6 Hz, a 300 N/m, 20 N·s/m hand.
-inline hal::sim::ActivePatient<2>::Params capable_patient() {
-  hal::sim::ActivePatient<2>::Params pp;
+template <int N = 2>
+typename hal::sim::ActivePatient<N>::Params capable_patient() {
+  typename hal::sim::ActivePatient<N>::Params pp;
   pp.strength_N = 15.0;
   pp.onset_delay_s = 0.1;
   pp.movement_duration_s = 0.8;
@@ -229,7 +231,8 @@ inline hal::sim::ActivePatient<2>::Params capable_patient() {
 }
 
 /// A patient's parameters for a result's `conditions`.
-inline json patient_conditions(const hal::sim::ActivePatient<2>::Params& pp) {
+template <int N>
+json patient_conditions(const typename hal::sim::ActivePatient<N>::Params& pp) {
   json c;
   c["type"] = "patient";
   c["strength_N"] = pp.strength_N;
@@ -240,8 +243,14 @@ inline json patient_conditions(const hal::sim::ActivePatient<2>::Params& pp) {
   c["tremor_frequency_hz"] = pp.tremor_frequency_hz;
   c["stiffness"] = pp.stiffness;
   c["damping"] = pp.damping;
+  if (pp.arm_weight_N > 0.0) {
+    c["arm_weight_N"] = pp.arm_weight_N;
+    c["carried_fraction"] = pp.carried_fraction;
+    c["recovery_per_move"] = pp.recovery_per_move;
+  }
   return c;
 }
+inline json patient_conditions(const hal::sim::ActivePatient<2>::Params& pp) { return patient_conditions<2>(pp); }
 inline json patient_conditions(const hal::sim::PassiveArm<2>::Params& arm) {
   json c;
   c["type"] = "passive_arm";

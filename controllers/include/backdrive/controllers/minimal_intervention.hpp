@@ -149,6 +149,75 @@ inline double adapt_stiffness(double k_prev, double lag, double dt_s, const Adap
   return std::clamp(k, 0.0, p.max);
 }
 
+/// Adaptive arm-weight support, 002 eq. (18)-(21), along the world's vertical
+/// (up). The parameters are rates, as for eq. (17): k_g0 = gain·Δt, η_g = decay·Δt.
+struct WeightSupportParams {
+  bool enabled = false;
+  double stiffness = 1000.0;  // k_pg [N/m], eq. (20)
+  double damping = 50.0;      // k_vg [N·s/m], eq. (20)
+  double gain = 10.0;         // k_g0/Δt [1/s], eq. (21)
+  double decay = 0.2;         // η_g/Δt [1/s], eq. (21)
+  double fade = 0.002;        // the height error over which eq. (20)'s damping blends in [m]
+  double initial = 0.0;       // F_gff at the first move [N]
+  double max = 40.0;          // bound of F_g and of F_gff [N]
+};
+
+/// One tick of the arm-weight support: F_g = F_gff + F_gfb (002 eq. 18), both up.
+struct WeightSupport {
+  double feedforward = 0.0;  // F_gff [N]
+  double feedback = 0.0;     // F_gfb [N]
+  double force() const noexcept { return feedforward + feedback; }
+};
+
+/// 002 eq. (19), its evident intent (the printed form is garbled): the reference
+/// height moves from the start height h0 to the target height h_t in proportion
+/// to the reference distance d_r over the start distance d0 (h_t when d0 = 0).
+inline double reference_height(double h0, double h_t, double d_r, double d0) noexcept {
+  if (!(d0 > 0.0) || !std::isfinite(d_r)) return h_t;
+  return h_t + (h0 - h_t) * std::clamp(d_r / d0, 0.0, 1.0);
+}
+
+/// F_gfb of 002 eq. (20) for the height error e = p_rz − p_hz (> 0: the hand
+/// is below its reference) and the hand's vertical speed: k_pg e − k_vg v_hz
+/// while e > 0, else 0, with the damping blended in over `fade` of e so that
+/// the force does not step when the hand drops below the reference (eq. 20 as
+/// printed steps by k_vg v_hz there).
+inline double weight_feedback(double height_error, double v_up, const WeightSupportParams& p) noexcept {
+  if (!(height_error > 0.0) || !std::isfinite(v_up)) return 0.0;
+  const double w = p.fade > 0.0 ? std::min(1.0, height_error / p.fade) : 1.0;
+  return p.stiffness * height_error - w * p.damping * v_up;
+}
+
+/// One tick of 002 eq. (18)-(21). With a reference (`have_reference`), F_gfb of
+/// eq. (20) and eq. (21)'s update F_gff = (1 − η_g) F_gff + k_g0 F_gfb; without
+/// one (free mode) F_gfb = 0 and F_gff holds: eq. (21) adapts on the patient's
+/// performance, which only a reference measures (docs/controllers/minimal_intervention.md).
+/// F_gff stays in [0, max] (the support never pulls the arm down) and F_g ≤ max.
+inline WeightSupport step_weight_support(const WeightSupport& prev, bool have_reference, double height_error,
+                                         double v_up, double dt_s, const WeightSupportParams& p) noexcept {
+  WeightSupport w;
+  w.feedforward = std::isfinite(prev.feedforward) ? std::clamp(prev.feedforward, 0.0, p.max) : p.initial;
+  if (!have_reference || !(dt_s > 0.0) || !std::isfinite(dt_s)) return w;
+  w.feedback = weight_feedback(height_error, v_up, p);                         // 002 eq. (20)
+  const double eta = std::min(1.0, p.decay * dt_s);
+  w.feedforward = (1.0 - eta) * w.feedforward + p.gain * dt_s * w.feedback;  // 002 eq. (21)
+  w.feedforward = std::clamp(w.feedforward, 0.0, p.max);
+  w.feedback = std::clamp(w.feedback, -w.feedforward, p.max - w.feedforward);  // 0 ≤ F_g ≤ max (eq. 18)
+  return w;
+}
+
+/// The split of the support between elbow and wrist of an exoskeleton, 002
+/// eq. (22)-(23): F_ge = λ_e F_g, F_gw = λ_w F_g with λ_e + λ_w = 1 (002:
+/// λ_e ≈ 0.7 from anthropometric data). An end-effector robot applies the
+/// whole F_g at the handle (λ_w = 1).
+struct WeightSplit {
+  double elbow = 0.0, wrist = 0.0;  // [N]
+};
+inline WeightSplit split_weight_support(double f_g, double lambda_elbow = 0.7) noexcept {
+  const double le = std::isfinite(lambda_elbow) ? std::clamp(lambda_elbow, 0.0, 1.0) : 0.7;
+  return {le * f_g, (1.0 - le) * f_g};
+}
+
 /// Damping of one distance channel (position: N·s/m, orientation: N·m·s/rad).
 struct AxisDamping {
   double along = 10.0;   // K_dz: along ψ_z (φ_z) behind the reference
@@ -333,8 +402,16 @@ namespace backdrive::controllers {
 /// ControlOutput: x_ref is the point of the reference sphere (radius d_r about
 /// the target) on the line to the hand, p_t − d_r ψ_z (002 Fig. 2); stiffness
 /// the diagonal of K_x ψ_z ψ_zᵀ, eq. (17)'s stiffness whether or not the spring
-/// acts this tick (002 Fig. 8 shows it as a bar); support_force the
-/// axial support f_z ψ_z as applied (world).
+/// acts this tick (002 Fig. 8 shows it as a bar); support_force the support as
+/// applied (world): the axial support f_z ψ_z plus, with weight_support, the
+/// arm-weight support F_g of eq. (18) along the vertical.
+///
+/// Arm-weight support (Params::weight, 002 eq. 18-21; a task with a vertical
+/// axis: 3-D, or the 1-D vertical module): F_g = F_gff + F_gfb up at the
+/// handle in every mode. While reaching, the reference height of eq. (19)
+/// moves from the hand's height at t₀ to the target's with d_r/d₀, F_gfb of
+/// eq. (20) acts while the hand is below it, and eq. (21) adapts F_gff; in free
+/// mode F_gfb = 0 and F_gff holds.
 ///
 /// Behind the reference the axial damping is at least 2ζ√(K_x m_ψ) (m_ψ the
 /// robot's inertia along ψ_z, Params::damping_ratio ζ): without it the adapted
@@ -352,6 +429,8 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
 
   static constexpr double kMaxStiffness = 1e5;  // N/m: the Params range
   static constexpr double kMaxDamping = 1e4;    // N·s/m
+  /// The task axis that points up (world z): the last of a 3-D or 1-D (vertical) task; none in a planar one.
+  static constexpr int kVertical = kTask == 2 ? -1 : kTask - 1;
 
   struct Params {
     mic::ReferenceForm reference = mic::ReferenceForm::kFeedForward;
@@ -365,6 +444,7 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
     // reference (0: damping_along only)
     double damping_ratio = 1.0;
     bool gravity_compensation = true;
+    mic::WeightSupportParams weight{};     // 002 eq. (18)-(21), off unless weight_support: true
 
     void validate(const std::string& file = kParamsInCode) const {
       detail::check_range(damping.along, file, "controller.mic.damping_along", 0.0, kMaxDamping);
@@ -380,12 +460,26 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
       detail::check_range(max_force_N, file, "controller.mic.max_force_N", 0.0, 1e4);
       detail::check_range(switch_blend_s, file, "controller.mic.switch_blend_s", 0.0, 5.0);
       detail::check_range(damping_ratio, file, "controller.mic.damping_ratio", 0.0, 10.0);
+      detail::check_range(weight.stiffness, file, "controller.mic.weight_stiffness", 0.0, kMaxStiffness);
+      detail::check_range(weight.damping, file, "controller.mic.weight_damping", 0.0, kMaxDamping);
+      detail::check_range(weight.gain, file, "controller.mic.weight_gain", 0.0, 1e4);
+      detail::check_range(weight.decay, file, "controller.mic.weight_decay", 0.0, 1e3);
+      detail::check_range(weight.fade, file, "controller.mic.weight_fade_m", 0.0, 1.0);
+      detail::check_range(weight.max, file, "controller.mic.weight_max_N", 0.0, 1e3);
+      detail::check_range(weight.initial, file, "controller.mic.weight_initial_N", 0.0, weight.max);
+      if (weight.enabled && kVertical < 0) {
+        throw ConfigError(file, "controller.mic.weight_support",
+                          "a planar robot's handle moves in a horizontal plane: its task has no vertical axis for "
+                          "the arm-weight support (002 eq. 18-21); set weight_support: false");
+      }
     }
     static Params from_config(const ControllerConfig& cfg) {
       const config::YamlSection s = cfg.law("mic");
       s.allow_only({"reference", "damping_along", "damping_across", "damping_fade_m", "damping_ahead", "stiffness_initial",
                     "stiffness_gain", "stiffness_decay", "stiffness_epsilon_m", "stiffness_max", "move_time_s",
-                    "max_force_N", "switch_blend_s", "damping_ratio", "gravity_compensation"});
+                    "max_force_N", "switch_blend_s", "damping_ratio", "gravity_compensation", "weight_support",
+                    "weight_stiffness", "weight_damping", "weight_gain", "weight_decay", "weight_fade_m",
+                    "weight_initial_N", "weight_max_N"});
       Params p;
       const std::string form = s.word_or("reference", "feedforward");
       if (form == "feedforward") {
@@ -410,6 +504,14 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
       p.switch_blend_s = detail::read_number(s, "switch_blend_s", p.switch_blend_s);
       p.damping_ratio = detail::read_number(s, "damping_ratio", p.damping_ratio);
       p.gravity_compensation = s.boolean_or("gravity_compensation", p.gravity_compensation);
+      p.weight.enabled = s.boolean_or("weight_support", p.weight.enabled);
+      p.weight.stiffness = detail::read_number(s, "weight_stiffness", p.weight.stiffness);
+      p.weight.damping = detail::read_number(s, "weight_damping", p.weight.damping);
+      p.weight.gain = detail::read_number(s, "weight_gain", p.weight.gain);
+      p.weight.decay = detail::read_number(s, "weight_decay", p.weight.decay);
+      p.weight.fade = detail::read_number(s, "weight_fade_m", p.weight.fade);
+      p.weight.initial = detail::read_number(s, "weight_initial_N", p.weight.initial);
+      p.weight.max = detail::read_number(s, "weight_max_N", p.weight.max);
       p.validate(cfg.file);
       return p;
     }
@@ -429,6 +531,7 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
     blend_start_s_ = first.time_s;
     axis_ = VecX::Unit(kTask - 1);
     reference_ = mic::DistanceReference(params_.reference, period_s(first));
+    weight_ = mic::WeightSupport{params_.weight.initial, 0.0};
   }
 
   Output update(const Input& in) noexcept override {
@@ -450,6 +553,7 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
                                                                                            : params_.move_time_s;
         reference_ = mic::DistanceReference(params_.reference, period_s(in));
         reference_.start((target_ - p).norm(), in.time_s, in.time_s + t_m);
+        if constexpr (kVertical >= 0) start_height_ = p[kVertical];  // p_hz(t₀) of 002 eq. (19)
       }
       reaching_ = move;
       switch_pending_ = true;
@@ -481,6 +585,19 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
       }
     } else {
       force = -params_.damping.across * v;  // free: the viscous medium
+    }
+    if constexpr (kVertical >= 0) {
+      if (params_.weight.enabled) {
+        // 002 eq. (18)-(21): in every mode; the feedback part only while a reference exists.
+        const double h_ref = reaching_ ? mic::reference_height(start_height_, target_[kVertical],
+                                                               reference_.reference().distance,
+                                                               reference_.start_distance())  // eq. (19)
+                                       : p[kVertical];
+        weight_ = mic::step_weight_support(weight_, reaching_, h_ref - p[kVertical], v[kVertical], period_s(in),
+                                           params_.weight);
+        force[kVertical] += weight_.force();  // up, at the handle (an end-effector robot: eq. 22-23 with λ_w = 1)
+        out.support_force[kVertical] += weight_.force();
+      }
     }
     if (switch_pending_) {
       blend_offset_ = last_force_ - force;
@@ -517,6 +634,8 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
   double stiffness() const noexcept { return stiffness_; }
   const mic::DistanceReference& reference() const noexcept { return reference_; }
   bool reaching() const noexcept { return reaching_; }
+  /// The arm-weight support of the last tick, 002 eq. (18) (zero unless Params::weight.enabled).
+  const mic::WeightSupport& weight_support() const noexcept { return weight_; }
 
  private:
   /// The largest s in [0, 1] with |s·τ_F,i + g_i| ≤ τ_peak,i on every joint (0 when gravity alone exceeds one).
@@ -548,11 +667,16 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
   VecX last_force_ = VecX::Zero();
   VecX blend_offset_ = VecX::Zero();
   double blend_start_s_ = 0.0;
+  double start_height_ = 0.0;
+  mic::WeightSupport weight_{};
 };
 
 /// The law's entry in the factory's table (laws.hpp).
 struct MicLaw {
   static constexpr const char* kName = "mic";
+  // Assistive: it does work on the hand by design (the assistance), so the
+  // passivity layer observes it but never damps it (factory.hpp, law_supplies_energy).
+  static constexpr bool kSuppliesEnergy = true;
   static constexpr const char* kDescription =
       "minimal-intervention controller: support toward the target only while the hand lags the minimum-jerk "
       "reference distance, adaptive stiffness, the patient's own path (002 eq. 2-17)";

@@ -266,6 +266,13 @@ class PassiveArm final : public Environment<TaskDim> {
 /// where tremor = A·sin(2πf·t + φ)·u with φ and the unit vector u drawn from the
 /// seed, and noise is white Gaussian (force_noise_std_N per call). Before any
 /// target the intent is to hold the handle where it was at the first call.
+///
+/// A weak arm (arm_weight_N > 0; a handle with a vertical axis, the last of a
+/// 3-D or 1-D task, world z up): the patient carries carried_fraction of the
+/// arm's weight W; the rest, (1 − c)·W, pulls the handle down, added to the
+/// force above. A recovering patient (recovery_per_move r > 0) closes the
+/// share r of the gap to carrying it all with each new target:
+/// c_k = 1 − (1 − c_0)(1 − r)^k after k targets.
 template <int TaskDim>
 class ActivePatient final : public Environment<TaskDim> {
  public:
@@ -280,12 +287,25 @@ class ActivePatient final : public Environment<TaskDim> {
     double stiffness = 400.0;            // hand-arm coupling N/m, >= 0
     double damping = 30.0;               // N·s/m, >= 0
     double force_noise_std_N = 0.0;      // >= 0
+    double arm_weight_N = 0.0;           // W, the arm's weight at the handle (0: none), >= 0
+    double carried_fraction = 1.0;       // c_0: the share of W the patient carries, in [0, 1]
+    double recovery_per_move = 0.0;      // r: the share of (1 − c) recovered with each target, in [0, 1]
   };
+  /// The handle axis that points up (the last of a 3-D or 1-D handle; none in a planar one).
+  static constexpr int kVertical = TaskDim == 2 ? -1 : TaskDim - 1;
+
   explicit ActivePatient(const Params& p) : p_(p) {
     if (!(p_.strength_N >= 0.0) || !(p_.onset_delay_s >= 0.0) || !(p_.movement_duration_s > 0.0) ||
         !(p_.tremor_amplitude_N >= 0.0) || !(p_.tremor_frequency_hz >= 0.0) || !(p_.stiffness >= 0.0) ||
         !(p_.damping >= 0.0) || !(p_.force_noise_std_N >= 0.0) || !std::isfinite(p_.drift_m)) {
       throw std::invalid_argument("patient parameters out of range");
+    }
+    if (!(p_.arm_weight_N >= 0.0) || !std::isfinite(p_.arm_weight_N) || !(p_.carried_fraction >= 0.0) ||
+        !(p_.carried_fraction <= 1.0) || !(p_.recovery_per_move >= 0.0) || !(p_.recovery_per_move <= 1.0)) {
+      throw std::invalid_argument("patient arm weight, carried fraction or recovery out of range");
+    }
+    if (p_.arm_weight_N > 0.0 && kVertical < 0) {
+      throw std::invalid_argument("a planar handle has no vertical axis for the patient's arm weight");
     }
     reset(1);
   }
@@ -302,6 +322,7 @@ class ActivePatient final : public Environment<TaskDim> {
     drift_dir_ = VecX::Zero();
     last_force_ = VecX::Zero();
     intent_ = MinJerkSample<TaskDim>{};
+    carried_ = p_.carried_fraction;
   }
 
   void set_target(const VecX& target_world, double t) noexcept override {
@@ -335,9 +356,15 @@ class ActivePatient final : public Environment<TaskDim> {
     if (p_.force_noise_std_N > 0.0) {
       for (int i = 0; i < TaskDim; ++i) f(i) += p_.force_noise_std_N * rng_.gaussian();
     }
+    if constexpr (kVertical >= 0) f(kVertical) -= unsupported_weight_N();
     last_force_ = f;
     return f;
   }
+
+  /// The part of the arm's weight the patient does not carry now, (1 − c_k)·W [N, down].
+  double unsupported_weight_N() const noexcept { return (1.0 - carried_) * p_.arm_weight_N; }
+  /// c_k: the share of the arm's weight the patient carries now.
+  double carried_fraction() const noexcept { return carried_; }
 
   /// The patient's intended hand position/velocity at the last call.
   const MinJerkSample<TaskDim>& intent() const noexcept { return intent_; }
@@ -351,6 +378,7 @@ class ActivePatient final : public Environment<TaskDim> {
     moving_ = true;
     drift_dir_ = detail::perpendicular<TaskDim>(VecX(to - from));
     drift_sign_ = rng_.uniform() < 0.5 ? -1.0 : 1.0;
+    carried_ = 1.0 - (1.0 - carried_) * (1.0 - p_.recovery_per_move);  // a recovering arm
   }
 
   MinJerkSample<TaskDim> intent_at(double t) const noexcept {
@@ -388,6 +416,7 @@ class ActivePatient final : public Environment<TaskDim> {
   double drift_sign_ = 1.0;
   MinJerkSample<TaskDim> intent_{};
   VecX last_force_ = VecX::Zero();
+  double carried_ = 1.0;
 };
 
 /// A hand that drives the handle along a scripted path x_s(t) through a stiff
