@@ -494,6 +494,15 @@ TEST(MicLaw, ConfigMapAndTheTable) {
   EXPECT_FALSE(p.gravity_compensation);
   EXPECT_FALSE(law_adds_gravity<robots::FiveBar>("mic", cfg));
   ASSERT_NE(make_controller("mic", cfg, manus(), 1), nullptr);  // in its passivity layer
+  // assistive laws are observed by the passivity layer, never damped by its controller
+  EXPECT_TRUE(law_supplies_energy("mic"));
+  EXPECT_TRUE(law_supplies_energy("channel"));
+  EXPECT_FALSE(law_supplies_energy("simple"));
+  EXPECT_FALSE(law_supplies_energy("no-such-law"));
+  ControllerConfig with_pc = cfg;
+  with_pc.set("passivity", "controller", "true");
+  EXPECT_FALSE(make_controller("mic", with_pc, manus(), 1)->params().controller_enabled);
+  EXPECT_TRUE(make_controller("simple", with_pc, manus(), 1)->params().controller_enabled);
   ASSERT_NE(make_safety("mic", cfg, manus()), nullptr);
   const std::pair<const char*, const char*> bad_fields[] = {
       {"reference", "sideways"}, {"damping_along", "-1"}, {"stiffness_max", "-5"}, {"move_time_s", "0"}};
@@ -667,6 +676,29 @@ TEST(MicWeight, AWeakPatientsUncarriedWeightPullsTheHandleDownAndShrinksAsItReco
   EXPECT_THROW({ hal::sim::ActivePatient<2> planar(flat); }, std::invalid_argument) << "a planar handle: no vertical";
   pp.carried_fraction = 1.5;
   EXPECT_THROW({ hal::sim::ActivePatient<3> bad(pp); }, std::invalid_argument);
+}
+
+TEST(MicPatient, APushAcrossThePathIsAHalfSineOncePerMovePerpendicularToIt) {
+  hal::sim::ActivePatient<2>::Params pp;
+  pp.strength_N = 0.0;  // only the push
+  pp.onset_delay_s = 0.1;
+  pp.push_N = 10.0;
+  pp.push_delay_s = 0.3;
+  pp.push_duration_s = 0.2;
+  hal::sim::ActivePatient<2> patient(pp);
+  patient.reset(3);
+  TaskState<2> h;
+  h.position = Vector2(0.0, 0.5);
+  (void)patient.force_world(0.0, h);
+  patient.set_target(Vector2(0.0, 0.36), 1.0);  // the path runs along −y
+  EXPECT_TRUE(patient.push_at(1.39).isZero(0.0)) << "before onset + delay";
+  const Vector2 peak = patient.force_world(1.5, h);  // the pulse's middle: 1 + 0.1 + 0.3 + 0.1
+  EXPECT_NEAR(peak.norm(), 10.0, 1e-9);
+  EXPECT_NEAR(peak.y(), 0.0, 1e-12) << "perpendicular to the path";
+  EXPECT_NEAR(patient.push_at(1.45).norm(), 10.0 * std::sin(std::numbers::pi * 0.25), 1e-9);
+  EXPECT_TRUE(patient.push_at(1.61).isZero(0.0)) << "after its duration, and once per move";
+  pp.push_duration_s = 0.0;
+  EXPECT_THROW({ hal::sim::ActivePatient<2> bad(pp); }, std::invalid_argument);
 }
 
 }  // namespace

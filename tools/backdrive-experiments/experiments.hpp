@@ -131,6 +131,7 @@ Result run_mic_passive(const Options&);
 Result run_mic_active(const Options&);
 Result run_mic_adaptive_stiffness(const Options&);
 Result run_weight_support(const Options&);
+Result run_mic_perturbed(const Options&);
 
 void write_svg(const Plot& plot, const std::filesystem::path& file);
 
@@ -433,6 +434,24 @@ inline Apparent fit_apparent(const ImpedanceSamples& s, double z0, double v_smoo
 }
 
 /// Central-difference accelerations of a uniformly sampled velocity.
+/// Pearson's correlation of x and y (0 when either is constant or they differ in length).
+inline double pearson(const std::vector<double>& x, const std::vector<double>& y) {
+  if (x.size() != y.size() || x.empty()) return 0.0;
+  const double n = static_cast<double>(x.size());
+  double mx = 0.0, my = 0.0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    mx += x[i] / n;
+    my += y[i] / n;
+  }
+  double sxy = 0.0, sxx = 0.0, syy = 0.0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    sxy += (x[i] - mx) * (y[i] - my);
+    sxx += (x[i] - mx) * (x[i] - mx);
+    syy += (y[i] - my) * (y[i] - my);
+  }
+  return sxx > 0.0 && syy > 0.0 ? sxy / std::sqrt(sxx * syy) : 0.0;
+}
+
 inline std::vector<double> differentiate(const std::vector<double>& v, double dt) {
   std::vector<double> a(v.size(), 0.0);
   for (std::size_t i = 1; i + 1 < v.size(); ++i) a[i] = (v[i + 1] - v[i - 1]) / (2.0 * dt);

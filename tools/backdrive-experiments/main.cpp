@@ -57,6 +57,10 @@ const std::vector<Experiment>& registry() {
                                  "rises while the hand lags and decays while it leads, at the rates eq. (17) "
                                  "predicts from the measured lag (002 eq. 17)",
        &run_mic_adaptive_stiffness},
+      {"mic-perturbed", "000's MIT-MANUS under the minimal-intervention controller: a patient pushed across the "
+                        "straight path mid-move is guided to the target from where it is, not pulled back to the line "
+                        "(002 Fig. 7)",
+       &run_mic_perturbed},
       {"weight-support", "MIT-MANUS with the vertical module under the minimal-intervention controller: the adaptive "
                          "arm-weight support settles at the share of the arm's weight a weak patient cannot carry, "
                          "and falls toward zero as a patient recovers (002 eq. 18-21)",

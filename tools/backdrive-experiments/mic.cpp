@@ -20,6 +20,14 @@
 // lag_ok (d_h ≥ d_r − 1 mm throughout: the controller never pulls the hand
 // ahead of the reference).
 //
+// mic-perturbed (002 Fig. 7): a patient as fast as the reference, on the
+// straight line, pushed across it early in the move (ActivePatient's push):
+// restoring_correlation (|Pearson r| of the hand's displacement off the line
+// and the motors' force across ψ_z, below 0.2: the controller does not pull
+// the hand back to the line), with the back-wall channel as the control whose
+// side walls do (r below −0.5), distance_tracking_rms_mm (d_h against eq. (13)'s
+// d_r, below 10 mm) and reached.
+//
 // mic-active (002 Fig. 9-10, the active case): the same move with a patient
 // faster than the reference (hal::sim::ActivePatient, 15 N, reaching P2 in
 // 0.8 s after a 0.1 s onset, t_f − t₀ = 2 s): support_force_rms_N (the
@@ -64,6 +72,9 @@ struct MoveRun {
   bool safe_mode = false;
   std::vector<double> t, d_hand, d_ref;
   std::vector<double> k_law;  // trace of ControlOutput::stiffness: eq. (17)'s K_x before this tick's update
+  // across the straight line P1 -> P2 (signed along its normal n): the hand's
+  // displacement from the line, and the motors' force across ψ_z projected on n
+  std::vector<double> perp_disp, perp_force;
   double ratio() const { return along_sq > 0.0 ? std::sqrt(across_sq / along_sq) : 0.0; }
   double ahead_rms_N() const { return ahead_ticks > 0 ? std::sqrt(ahead_along_sq / ahead_ticks) : 0.0; }
 };
@@ -76,13 +87,15 @@ analysis::ClockSpec one_move_spec(const MRig& rig) {
   return spec;
 }
 
-MoveRun run_move(MRig& rig, std::unique_ptr<hal::sim::Environment<2>> env) {
+MoveRun run_move(MRig& rig, std::unique_ptr<hal::sim::Environment<2>> env, const std::string& law = "mic") {
   const analysis::ClockSpec spec = one_move_spec(rig);
   Clock task(spec);
   const Vector2 centre = analysis::clock_centre<2>(spec);
   const Vector2 target = analysis::clock_point<2>(spec, centre, 1);
+  const Vector2 line = (target - centre).normalized();
+  const Vector2 normal(-line.y(), line.x());
   MRig::Run run;
-  run.law = "mic";
+  run.law = law;
   run.environment = std::move(env);
   run.start = rig.at(centre);
   run.seconds = kMoveTime_s + kAfter_s + 0.05;
@@ -109,8 +122,10 @@ MoveRun run_move(MRig& rig, std::unique_ptr<hal::sim::Environment<2>> env) {
             controllers::endpoint_force(rig.model, d.plant().state().position, d.plant().motor_torque());
         m.max_force_N = std::max(m.max_force_N, f_motor.norm());
         if (d_h <= spec.hit_radius_m && !std::isfinite(m.reach_s)) m.reach_s = t - m.t0_s;
+        const Vector2 psi_z = d_h > 0.0 ? Vector2((target - prev_true) / d_h) : line;
+        m.perp_disp.push_back((prev_true - centre).dot(normal));
+        m.perp_force.push_back((f_motor - f_motor.dot(psi_z) * psi_z).dot(normal));
         if (d_h > kReach_m) {
-          const Vector2 psi_z = (target - prev_true) / d_h;
           const double along = f_motor.dot(psi_z);
           m.along_sq += along * along;
           m.across_sq += (f_motor - along * psi_z).squaredNorm();
@@ -231,6 +246,90 @@ Result run_mic_active(const Options& o) {
                              "002 Fig. 9-10: a patient faster than the reference reaches the target before t_f; the "
                              "first time the true hand is within the clock's hit radius, after t0 [s]"));
   r.checks.push_back(no_safe_stop(int(m.safe_mode)));
+  return r;
+}
+
+namespace {
+
+/// mic-perturbed's patient: as fast as the reference (2 s after a 0.1 s onset),
+/// on the straight line (no drift), pushed across it 0.3 s after the onset:
+/// 10 N peak, 0.25 s (docs/controllers/minimal_intervention.md: why not later).
+hal::sim::ActivePatient<2>::Params pushed_patient() {
+  hal::sim::ActivePatient<2>::Params pp = capable_patient();
+  pp.movement_duration_s = kMoveTime_s;
+  pp.drift_m = 0.0;
+  pp.push_N = 10.0;
+  pp.push_delay_s = 0.3;
+  pp.push_duration_s = 0.25;
+  return pp;
+}
+
+double rms_difference(const std::vector<double>& a, const std::vector<double>& b) {
+  double s = 0.0;
+  for (std::size_t i = 0; i < a.size() && i < b.size(); ++i) s += (a[i] - b[i]) * (a[i] - b[i]);
+  return a.empty() ? 0.0 : std::sqrt(s / static_cast<double>(a.size()));
+}
+
+double max_abs(const std::vector<double>& v) {
+  double m = 0.0;
+  for (const double x : v) m = std::max(m, std::fabs(x));
+  return m;
+}
+
+}  // namespace
+
+Result run_mic_perturbed(const Options& o) {
+  Result r;
+  r.experiment = "mic-perturbed";
+  MRig rig(o.robots_dir / "manus_000.yaml", o.seed);
+  add_conditions(r, rig);
+  const hal::sim::ActivePatient<2>::Params pp = pushed_patient();
+  r.conditions["patient"] = patient_conditions(pp);
+  r.conditions["patient"]["push_N"] = pp.push_N;
+  r.conditions["patient"]["push_delay_s"] = pp.push_delay_s;
+  r.conditions["patient"]["push_duration_s"] = pp.push_duration_s;
+  r.conditions["control"] = "the same patient and push under the back-wall channel (controller.channel), whose side "
+                            "walls do pull the hand back to the line";
+  const auto run_with = [&](const std::string& law) {
+    auto patient = std::make_unique<hal::sim::ActivePatient<2>>(pp);
+    patient->reset(o.seed);
+    return run_move(rig, std::move(patient), law);
+  };
+  const MoveRun m = run_with("mic");
+  const MoveRun c = run_with("channel");
+  const double r_mic = pearson(m.perp_disp, m.perp_force), r_channel = pearson(c.perp_disp, c.perp_force);
+  const double track_mm = 1e3 * rms_difference(m.d_hand, m.d_ref);
+  r.notes.push_back(fmt("the push moved the hand up to %.1f mm off the line P1 -> P2 (%.1f mm under the channel)",
+                        1e3 * max_abs(m.perp_disp), 1e3 * max_abs(c.perp_disp)));
+  r.notes.push_back(fmt("correlation of that displacement with the motors' force across psi_z: %.3f (mic), %.3f "
+                        "(channel, the control)",
+                        r_mic, r_channel));
+  r.notes.push_back(fmt("d_h - d_r rms %.2f mm over the move and 1 s after; at t_f + 1 s the hand is %.2f mm from P2",
+                        track_mm, 1e3 * m.final_distance_m));
+  if (o.plot) {
+    Plot p;
+    p.title = "minimal-intervention controller, a push across the path (002 Fig. 7)";
+    p.xlabel = "t - t0 [s]";
+    p.ylabel = "m";
+    p.series.push_back({"reference d_r (002 eq. 13)", m.t, m.d_ref, "#888888", 1.5, "6,4"});
+    p.series.push_back({"hand d_h (the plant)", m.t, m.d_hand, "#000000", 1.5, ""});
+    p.series.push_back({"hand off the line (mic)", m.t, m.perp_disp, "#c00000", 1.5, ""});
+    p.series.push_back({"hand off the line (channel)", c.t, c.perp_disp, "#0060c0", 1.5, "3,3"});
+    r.plot = p;
+  }
+  r.checks.push_back(at_most("restoring_correlation", std::fabs(r_mic), 0.2,
+                             "002 Fig. 7: the controller does not pull the hand back to the line; |Pearson r| of the "
+                             "hand's displacement off the line and the motors' force across psi_z (the plant), t0 to "
+                             "t_f + 1 s"));
+  r.checks.push_back(at_most("control_restoring_correlation", r_channel, -0.5,
+                             "the measure discriminates: under the channel's side walls the same push gives a "
+                             "restoring force (r strongly negative)"));
+  r.checks.push_back(at_most("distance_tracking_rms_mm", track_mm, 10.0,
+                             "issue 8: the hand's distance to the target (the plant) against eq. (13)'s reference, "
+                             "rms over the move and 1 s after [mm]"));
+  r.checks.push_back(at_most("reached", m.final_distance_m, kReach_m,
+                             "issue 8: within 5 mm of the target by t_f + 1 s (the plant's true handle) [m]"));
+  r.checks.push_back(no_safe_stop(int(m.safe_mode) + int(c.safe_mode)));
   return r;
 }
 

@@ -160,18 +160,9 @@ std::vector<double> ranks(const std::vector<double>& v) {
 
 /// Spearman's rank correlation of v with 1, 2, ..., n.
 double spearman_with_index(const std::vector<double>& v) {
-  const std::vector<double> rv = ranks(v);
   std::vector<double> ri(v.size());
   std::iota(ri.begin(), ri.end(), 1.0);
-  const double n = static_cast<double>(v.size());
-  const double mean = (n + 1.0) / 2.0;
-  double sxy = 0, sxx = 0, syy = 0;
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    sxy += (rv[i] - mean) * (ri[i] - mean);
-    sxx += (rv[i] - mean) * (rv[i] - mean);
-    syy += (ri[i] - mean) * (ri[i] - mean);
-  }
-  return sxx > 0 && syy > 0 ? sxy / std::sqrt(sxx * syy) : 0.0;
+  return pearson(ranks(v), ri);
 }
 
 double max_relative_change(const std::vector<double>& v) {

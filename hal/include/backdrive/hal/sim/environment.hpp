@@ -273,6 +273,12 @@ class PassiveArm final : public Environment<TaskDim> {
 /// force above. A recovering patient (recovery_per_move r > 0) closes the
 /// share r of the gap to carrying it all with each new target:
 /// c_k = 1 − (1 − c_0)(1 − r)^k after k targets.
+///
+/// A disturbance across the path (push_N > 0, 002 Fig. 7): push_delay_s after
+/// the move's onset, a half-sine pulse of peak push_N and push_duration_s
+/// pushes the handle perpendicular to the straight line from the move's start
+/// to its target (to the drift's side), once per move. The intent does not
+/// change: the patient's own coupling then brings the hand back toward it.
 template <int TaskDim>
 class ActivePatient final : public Environment<TaskDim> {
  public:
@@ -290,6 +296,9 @@ class ActivePatient final : public Environment<TaskDim> {
     double arm_weight_N = 0.0;           // W, the arm's weight at the handle (0: none), >= 0
     double carried_fraction = 1.0;       // c_0: the share of W the patient carries, in [0, 1]
     double recovery_per_move = 0.0;      // r: the share of (1 − c) recovered with each target, in [0, 1]
+    double push_N = 0.0;                 // peak of the perpendicular push (0: none), >= 0
+    double push_delay_s = 0.5;           // after the move's onset, >= 0
+    double push_duration_s = 0.2;        // > 0
   };
   /// The handle axis that points up (the last of a 3-D or 1-D handle; none in a planar one).
   static constexpr int kVertical = TaskDim == 2 ? -1 : TaskDim - 1;
@@ -303,6 +312,10 @@ class ActivePatient final : public Environment<TaskDim> {
     if (!(p_.arm_weight_N >= 0.0) || !std::isfinite(p_.arm_weight_N) || !(p_.carried_fraction >= 0.0) ||
         !(p_.carried_fraction <= 1.0) || !(p_.recovery_per_move >= 0.0) || !(p_.recovery_per_move <= 1.0)) {
       throw std::invalid_argument("patient arm weight, carried fraction or recovery out of range");
+    }
+    if (!(p_.push_N >= 0.0) || !std::isfinite(p_.push_N) || !(p_.push_delay_s >= 0.0) ||
+        !std::isfinite(p_.push_delay_s) || !(p_.push_duration_s > 0.0) || !std::isfinite(p_.push_duration_s)) {
+      throw std::invalid_argument("patient push out of range");
     }
     if (p_.arm_weight_N > 0.0 && kVertical < 0) {
       throw std::invalid_argument("a planar handle has no vertical axis for the patient's arm weight");
@@ -357,6 +370,7 @@ class ActivePatient final : public Environment<TaskDim> {
       for (int i = 0; i < TaskDim; ++i) f(i) += p_.force_noise_std_N * rng_.gaussian();
     }
     if constexpr (kVertical >= 0) f(kVertical) -= unsupported_weight_N();
+    f += push_at(t);
     last_force_ = f;
     return f;
   }
@@ -365,6 +379,13 @@ class ActivePatient final : public Environment<TaskDim> {
   double unsupported_weight_N() const noexcept { return (1.0 - carried_) * p_.arm_weight_N; }
   /// c_k: the share of the arm's weight the patient carries now.
   double carried_fraction() const noexcept { return carried_; }
+  /// The perpendicular push at time t [N, world] (zero outside its pulse, or with push_N = 0).
+  VecX push_at(double t) const noexcept {
+    if (!(p_.push_N > 0.0) || !moving_) return VecX::Zero();
+    const double s = (t - push_start_s_) / p_.push_duration_s;
+    if (!(s > 0.0 && s < 1.0)) return VecX::Zero();
+    return drift_sign_ * p_.push_N * std::sin(3.141592653589793 * s) * drift_dir_;
+  }
 
   /// The patient's intended hand position/velocity at the last call.
   const MinJerkSample<TaskDim>& intent() const noexcept { return intent_; }
@@ -379,6 +400,7 @@ class ActivePatient final : public Environment<TaskDim> {
     drift_dir_ = detail::perpendicular<TaskDim>(VecX(to - from));
     drift_sign_ = rng_.uniform() < 0.5 ? -1.0 : 1.0;
     carried_ = 1.0 - (1.0 - carried_) * (1.0 - p_.recovery_per_move);  // a recovering arm
+    push_start_s_ = t + p_.onset_delay_s + p_.push_delay_s;
   }
 
   MinJerkSample<TaskDim> intent_at(double t) const noexcept {
@@ -417,6 +439,7 @@ class ActivePatient final : public Environment<TaskDim> {
   MinJerkSample<TaskDim> intent_{};
   VecX last_force_ = VecX::Zero();
   double carried_ = 1.0;
+  double push_start_s_ = 0.0;
 };
 
 /// A hand that drives the handle along a scripted path x_s(t) through a stiff

@@ -12,7 +12,8 @@
 //   patient:       strength_N [30], onset_delay_s [0.2], movement_duration_s [1.5],
 //                  drift_m [0], tremor_amplitude_N [0], tremor_frequency_hz [5],
 //                  stiffness [400], damping [30], force_noise_std_N [0],
-//                  arm_weight_N [0], carried_fraction [1], recovery_per_move [0]
+//                  arm_weight_N [0], carried_fraction [1], recovery_per_move [0],
+//                  push_N [0], push_delay_s [0.5], push_duration_s [0.2] (a push across the path),
 //                  (a weak arm on a handle with a vertical axis: the uncarried weight pulls it down),
 //                  recovery: {rate [0], session [1], and the recovered strength_N, onset_delay_s,
 //                  movement_duration_s, drift_m, tremor_amplitude_N [each: no change]}
@@ -139,7 +140,8 @@ std::unique_ptr<Environment<TaskDim>> make_environment(const SimConfig& cfg) {
   if (type == "patient") {
     detail::EnvFields f(cfg, {"strength_N", "onset_delay_s", "movement_duration_s", "drift_m", "tremor_amplitude_N",
                               "tremor_frequency_hz", "stiffness", "damping", "force_noise_std_N", "arm_weight_N",
-                              "carried_fraction", "recovery_per_move", "recovery.rate",
+                              "carried_fraction", "recovery_per_move", "push_N", "push_delay_s", "push_duration_s",
+                              "recovery.rate",
                               "recovery.session", "recovery.strength_N", "recovery.onset_delay_s",
                               "recovery.movement_duration_s", "recovery.drift_m", "recovery.tremor_amplitude_N"});
     typename ActivePatient<TaskDim>::Params p;
@@ -160,6 +162,9 @@ std::unique_ptr<Environment<TaskDim>> make_environment(const SimConfig& cfg) {
     if (p.carried_fraction > 1.0) f.fail("carried_fraction", "expected a share of the arm's weight in [0, 1]");
     p.recovery_per_move = f.scalar("recovery_per_move", p.recovery_per_move, 0.0);
     if (p.recovery_per_move > 1.0) f.fail("recovery_per_move", "expected a share per move in [0, 1]");
+    p.push_N = f.scalar("push_N", p.push_N, 0.0);
+    p.push_delay_s = f.scalar("push_delay_s", p.push_delay_s, 0.0);
+    p.push_duration_s = f.scalar("push_duration_s", p.push_duration_s, 0.0, true);
     // Recovery from session to session: each parameter moves from its value above
     // (the first session) toward the recovered value by the share
     // r = 1 − (1 − rate)^(session − 1) of the way (rate 0: no recovery).
