@@ -701,4 +701,65 @@ TEST(MicPatient, APushAcrossThePathIsAHalfSineOncePerMovePerpendicularToIt) {
   EXPECT_THROW({ hal::sim::ActivePatient<2> bad(pp); }, std::invalid_argument);
 }
 
+// ---- redundancy control, 002 eq. (24)
+
+/// An arm with the shoulder at the origin, the wrist 0.5 m ahead (x), and the
+/// elbow swivelled by φ about the shoulder-wrist axis from hanging straight down.
+struct ArmPose {
+  Vector3 shoulder = Vector3::Zero(), elbow, wrist = Vector3(0.5, 0.0, 0.0);
+};
+ArmPose arm_at(double phi) {
+  ArmPose a;
+  a.elbow = Vector3(0.25, 0.2 * std::sin(phi), -0.2 * std::cos(phi));  // ρ = 0.2 m
+  return a;
+}
+
+TEST(MicRedundancy, ZeroAtTheReferencePostureRestoringOnEitherSideNoNetForceMagnitudeTauOverRho) {
+  mic::RedundancyParams p;  // β_ref = π/3
+  const Vector3 zero = Vector3::Zero();
+  // hanging straight down (φ = 0) the elbow axis is horizontal (β = 0); at φ the arm's plane
+  // tilts and β = φ: the reference posture is φ = π/3
+  const auto at_ref = arm_at(std::numbers::pi / 3.0);
+  const auto r0 = mic::redundancy_force(at_ref.shoulder, at_ref.elbow, at_ref.wrist, zero, zero, p);
+  ASSERT_TRUE(r0.valid);
+  EXPECT_NEAR(r0.angle, std::numbers::pi / 3.0, 1e-12);
+  EXPECT_NEAR(r0.torque, 0.0, 1e-12);
+  EXPECT_NEAR(r0.elbow.norm(), 0.0, 1e-12);
+  EXPECT_NEAR(r0.radius, 0.2, 1e-12);
+  for (const double phi : {0.3, 0.8, 1.3, 1.5}) {
+    const auto pose = arm_at(phi);
+    const auto r = mic::redundancy_force(pose.shoulder, pose.elbow, pose.wrist, zero, zero, p);
+    ASSERT_TRUE(r.valid) << phi;
+    EXPECT_NEAR(r.angle, phi, 1e-9);
+    // restoring: a small swivel along the force moves β toward β_ref
+    const double step = 1e-4;
+    const auto moved = mic::redundancy_force(pose.shoulder, pose.elbow + step * r.elbow.normalized(), pose.wrist,
+                                             zero, zero, p);
+    EXPECT_LT(std::fabs(moved.angle - p.reference), std::fabs(r.angle - p.reference)) << phi;
+    EXPECT_NEAR(std::fabs(r.torque), p.stiffness * std::fabs(phi - p.reference), 1e-9) << "dβ/dφ = 1 here";
+    EXPECT_NEAR(r.elbow.norm(), std::fabs(r.torque) / r.radius, 1e-12) << "002 eq. (24): τ/ρ";
+    EXPECT_NEAR((r.elbow + r.wrist).norm(), 0.0, 1e-15) << "no net force on the pair";
+    EXPECT_NEAR(r.elbow.dot(pose.elbow - pose.shoulder), 0.0, 1e-12) << "along the swivel tangent";
+    // its moment about the shoulder-wrist axis is τ_red
+    const Vector3 a = (pose.wrist - pose.shoulder).normalized();
+    const Vector3 moment = (pose.elbow - pose.shoulder).cross(r.elbow) + (pose.wrist - pose.shoulder).cross(r.wrist);
+    EXPECT_NEAR(moment.dot(a), r.torque, 1e-12);
+  }
+  // a swivel rate is damped: the elbow swivelling toward larger β gets a force against it
+  const auto pose = arm_at(std::numbers::pi / 3.0);
+  const Vector3 tangent = Vector3(0.5, 0.0, 0.0).normalized().cross((pose.elbow - Vector3(0.25, 0, 0)).normalized());
+  const auto moving = mic::redundancy_force(pose.shoulder, pose.elbow, pose.wrist, 0.5 * tangent, zero, p);
+  EXPECT_LT(moving.elbow.dot(tangent), 0.0);
+  // degenerate: the arm straight (ρ = 0), the wrist at the shoulder, non-finite input
+  EXPECT_FALSE(mic::redundancy_force(Vector3::Zero(), Vector3(0.25, 0, 0), Vector3(0.5, 0, 0), zero, zero, p).valid);
+  EXPECT_FALSE(mic::redundancy_force(Vector3::Zero(), Vector3(0.1, 0.1, 0), Vector3::Zero(), zero, zero, p).valid);
+  EXPECT_FALSE(
+      mic::redundancy_force(Vector3::Zero(), Vector3(std::nan(""), 0, 0), Vector3(0.5, 0, 0), zero, zero, p).valid);
+  // the elbow axis vertical (β = π/2, the arm's plane horizontal): finite, no step
+  const auto flat = arm_at(std::numbers::pi / 2.0);
+  const auto rf = mic::redundancy_force(flat.shoulder, flat.elbow, flat.wrist, zero, zero, p);
+  EXPECT_TRUE(rf.valid);
+  EXPECT_TRUE(rf.elbow.allFinite());
+}
+
 }  // namespace

@@ -218,6 +218,66 @@ inline WeightSplit split_weight_support(double f_g, double lambda_elbow = 0.7) n
   return {le * f_g, (1.0 - le) * f_g};
 }
 
+/// Redundancy control of an exoskeleton's arm, 002 eq. (24): a soft impedance on
+/// the angle β between the elbow joint axis and the horizontal plane, toward
+/// β_ref ≈ π/3, acting on the swivel of the elbow about the shoulder-wrist axis.
+struct RedundancyParams {
+  double stiffness = 2.0;               // k_red [N·m/rad] ("very soft")
+  double damping = 0.2;                 // [N·m·s/rad] on the swivel rate
+  double reference = 1.0471975511965976;  // β_ref = π/3 [rad]
+};
+
+/// The force pair of 002 eq. (24) and the geometry behind it.
+struct RedundancyForce {
+  Vector3 elbow = Vector3::Zero();  // F_red at the elbow, along the elbow joint axis (the swivel tangent) [N]
+  Vector3 wrist = Vector3::Zero();  // −F_red at the wrist [N]
+  double torque = 0.0;              // τ_red about the shoulder-wrist axis [N·m]
+  double radius = 0.0;              // ρ, the swivel arc's radius [m]
+  double angle = 0.0;               // β, the elbow axis's angle to the horizontal plane [rad], in [0, π/2]
+  bool valid = false;               // false: arm straight (ρ ≈ 0) or shoulder at the wrist: no force
+};
+
+/// 002 eq. (24) from the shoulder, elbow and wrist positions (world, z up) and
+/// the elbow's and wrist's velocities. With a the unit shoulder-wrist axis,
+/// c the elbow's foot on it, ρ = |e − c| and u = (e − c)/ρ, the swivel tangent
+/// n = a × u is the elbow joint axis (normal to the arm's plane). Rotating the
+/// elbow by dφ about a turns n by −u dφ, so with σ = sign(n_z) and
+/// β = asin(σ n_z): dβ/dφ = −σ u_z/√(u_z² + a_z²) (= −σ u_z/cos β, bounded).
+/// The impedance τ_red = −(k (β − β_ref) + b β̇) dβ/dφ with β̇ = dβ/dφ·φ̇ and
+/// φ̇ = (v_e − λ v_w)·n/ρ, λ = |c − s|/|w − s| (the shoulder at rest); the force
+/// F = τ_red/ρ along n at the elbow and −F at the wrist (zero net force; the
+/// torque about a is τ_red).
+inline RedundancyForce redundancy_force(const Vector3& shoulder, const Vector3& elbow, const Vector3& wrist,
+                                        const Vector3& elbow_velocity, const Vector3& wrist_velocity,
+                                        const RedundancyParams& p) noexcept {
+  RedundancyForce r;
+  if (!shoulder.allFinite() || !elbow.allFinite() || !wrist.allFinite()) return r;
+  const Vector3 sw = wrist - shoulder;
+  const double length = sw.norm();
+  if (!(length > 1e-6)) return r;
+  const Vector3 a = sw / length;
+  const double along = (elbow - shoulder).dot(a);
+  const Vector3 radial = elbow - shoulder - along * a;
+  r.radius = radial.norm();
+  if (!(r.radius > 1e-6)) return r;
+  const Vector3 u = radial / r.radius;
+  const Vector3 n = a.cross(u);
+  const double sigma = n.z() < 0.0 ? -1.0 : 1.0;
+  r.angle = std::asin(std::clamp(sigma * n.z(), 0.0, 1.0));
+  const double cz = std::sqrt(u.z() * u.z() + a.z() * a.z());
+  const double dbeta = cz > 1e-12 ? -sigma * u.z() / cz : 0.0;
+  double swivel_rate = 0.0;
+  if (elbow_velocity.allFinite() && wrist_velocity.allFinite()) {
+    swivel_rate = (elbow_velocity - (along / length) * wrist_velocity).dot(n) / r.radius;
+  }
+  r.torque = -(p.stiffness * (r.angle - p.reference) + p.damping * dbeta * swivel_rate) * dbeta;
+  r.elbow = (r.torque / r.radius) * n;  // 002 eq. (24)
+  r.wrist = -r.elbow;
+  r.valid = std::isfinite(r.torque) && r.elbow.allFinite();
+  if (!r.valid) r = RedundancyForce{};
+  return r;
+}
+
 /// Damping of one distance channel (position: N·s/m, orientation: N·m·s/rad).
 struct AxisDamping {
   double along = 10.0;   // K_dz: along ψ_z (φ_z) behind the reference
