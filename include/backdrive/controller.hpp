@@ -22,6 +22,9 @@ struct MoveGuidance {
   Vector<TaskDim> from = Vector<TaskDim>::Zero();     // the move's start [m, world]: the slot frame's origin
   Vector<TaskDim> to = Vector<TaskDim>::Zero();       // its target [m, world]
   double move_time_s = 0.0;                           // t_m of the move's minimum-jerk profile [s]
+  // 002 §3.2's third mode, for laws that have it (mic): the hand is held on the
+  // path from → to (or the law's grid) by an impedance and moves freely along it.
+  bool constrained = false;
   // The aim stiffness k the task asks for [N/m] (the progressive algorithm's,
   // 000 section III); NaN: the law's own configured value.
   double aim_stiffness = std::numeric_limits<double>::quiet_NaN();

@@ -666,9 +666,11 @@ TEST(MicWeight, AWeakPatientsUncarriedWeightPullsTheHandleDownAndShrinksAsItReco
   h.position = Vector3(0.0, 0.5, 0.2);
   EXPECT_NEAR(patient.force_world(0.0, h).z(), -12.0, 1e-12);
   patient.set_target(Vector3(0.1, 0.5, 0.2), 0.1);
-  EXPECT_NEAR(patient.unsupported_weight_N(), 6.0, 1e-12) << "half the gap closed";
+  EXPECT_NEAR(patient.unsupported_weight_N(), 12.0, 1e-12) << "the first move: c_0";
   patient.set_target(Vector3(0.0, 0.5, 0.2), 0.2);
-  EXPECT_NEAR(patient.force_world(0.3, h).z(), -3.0, 1e-12);
+  EXPECT_NEAR(patient.unsupported_weight_N(), 6.0, 1e-12) << "one move done: half the gap closed";
+  patient.set_target(Vector3(0.1, 0.5, 0.2), 0.3);
+  EXPECT_NEAR(patient.force_world(0.4, h).z(), -3.0, 1e-12);
   patient.reset(7);
   EXPECT_NEAR(patient.unsupported_weight_N(), 12.0, 1e-12);
   hal::sim::ActivePatient<2>::Params flat;
@@ -726,7 +728,7 @@ TEST(MicRedundancy, ZeroAtTheReferencePostureRestoringOnEitherSideNoNetForceMagn
   EXPECT_NEAR(r0.torque, 0.0, 1e-12);
   EXPECT_NEAR(r0.elbow.norm(), 0.0, 1e-12);
   EXPECT_NEAR(r0.radius, 0.2, 1e-12);
-  for (const double phi : {0.3, 0.8, 1.3, 1.5}) {
+  for (const double phi : {-0.4, 0.3, 0.8, 1.3, 1.5}) {
     const auto pose = arm_at(phi);
     const auto r = mic::redundancy_force(pose.shoulder, pose.elbow, pose.wrist, zero, zero, p);
     ASSERT_TRUE(r.valid) << phi;
@@ -755,11 +757,103 @@ TEST(MicRedundancy, ZeroAtTheReferencePostureRestoringOnEitherSideNoNetForceMagn
   EXPECT_FALSE(mic::redundancy_force(Vector3::Zero(), Vector3(0.1, 0.1, 0), Vector3::Zero(), zero, zero, p).valid);
   EXPECT_FALSE(
       mic::redundancy_force(Vector3::Zero(), Vector3(std::nan(""), 0, 0), Vector3(0.5, 0, 0), zero, zero, p).valid);
+  // through a horizontal elbow axis (β = 0) the force is smooth: β is signed
+  double worst = 0.0;
+  Vector3 last = mic::redundancy_force(Vector3::Zero(), arm_at(-0.2).elbow, arm_at(-0.2).wrist, zero, zero, p).elbow;
+  for (int i = 1; i <= 400; ++i) {
+    const auto q = arm_at(-0.2 + 0.4 * i / 400.0);
+    const Vector3 f = mic::redundancy_force(q.shoulder, q.elbow, q.wrist, zero, zero, p).elbow;
+    worst = std::max(worst, (f - last).norm());
+    last = f;
+  }
+  EXPECT_LT(worst, 0.05) << "N per 1 mrad of swivel (an unsigned β stepped by ~10 N here)";
+  // an arm nearly straight (ρ = 1 mm): the torque fades, |F| stays bounded
+  const auto straight = mic::redundancy_force(Vector3::Zero(), Vector3(0.25, 0.0, -0.001), Vector3(0.5, 0, 0), zero,
+                                              zero, p);
+  ASSERT_TRUE(straight.valid);
+  EXPECT_LE(straight.elbow.norm(), p.max_force_N);
+  EXPECT_LT(straight.elbow.norm(), 1.0) << "faded as (ρ/ρ_min)²: |F| ∝ ρ below ρ_min (0.84 N at 1 mm)";
+  const auto straighter = mic::redundancy_force(Vector3::Zero(), Vector3(0.25, 0.0, -0.0001), Vector3(0.5, 0, 0),
+                                                zero, zero, p);
+  EXPECT_NEAR(straighter.elbow.norm(), 0.1 * straight.elbow.norm(), 1e-3);
   // the elbow axis vertical (β = π/2, the arm's plane horizontal): finite, no step
   const auto flat = arm_at(std::numbers::pi / 2.0);
   const auto rf = mic::redundancy_force(flat.shoulder, flat.elbow, flat.wrist, zero, zero, p);
   EXPECT_TRUE(rf.valid);
   EXPECT_TRUE(rf.elbow.allFinite());
+}
+
+// ---- the constrained mode (002 §3.2: "constrain the movement of the hand to the grid")
+
+TEST(MicConstraint, APathHoldsTheHandAcrossItAndLeavesItFreeAlong) {
+  const Vector2 from(0.0, 0.5), to(0.1, 0.5);  // along +x
+  const auto c = mic::path_constraint<2>(Vector2(0.04, 0.51), Vector2(0.2, 0.0), from, to, 500.0, 20.0);
+  EXPECT_NEAR(c.force.x(), 0.0, 1e-12) << "free along the path (moving along it, too)";
+  EXPECT_NEAR(c.force.y(), -500.0 * 0.01, 1e-9);
+  EXPECT_NEAR((c.closest - Vector2(0.04, 0.5)).norm(), 0.0, 1e-12);
+  EXPECT_NEAR(c.stiffness.x(), 0.0, 1e-12);
+  EXPECT_NEAR(c.stiffness.y(), 500.0, 1e-12);
+  const auto moving = mic::path_constraint<2>(Vector2(0.04, 0.5), Vector2(0.0, 0.1), from, to, 500.0, 20.0);
+  EXPECT_NEAR(moving.force.y(), -20.0 * 0.1, 1e-12) << "damped across";
+  const auto past = mic::path_constraint<2>(Vector2(0.13, 0.5), Vector2::Zero(), from, to, 500.0, 20.0);
+  EXPECT_NEAR(past.force.x(), -500.0 * 0.03, 1e-9) << "past the end: back to it";
+  const auto point = mic::path_constraint<3>(Vector3(0.0, 0.0, 0.01), Vector3::Zero(), Vector3::Zero(),
+                                             Vector3::Zero(), 500.0, 20.0);
+  EXPECT_TRUE(point.force.allFinite());
+  EXPECT_NEAR(point.force.z(), -5.0, 1e-9) << "a segment of zero length is a point";
+}
+
+TEST(MicConstraint, AGridHoldsTheHandOnItsNearestLineWithoutAStepWhereThatLineChanges) {
+  const Vector2 origin(0.0, 0.5);
+  const double h = 0.05, k = 500.0;
+  // near the line x = 0.05 (dx = 2 mm, dy = 20 mm): almost −k dx, almost nothing along the line
+  const auto near_x = mic::grid_constraint(Vector2(0.052, 0.52), Vector2::Zero(), origin, h, k, 0.0);
+  EXPECT_NEAR(near_x.force.x(), -k * 0.002, 0.02 * k * 0.002);
+  EXPECT_LT(std::fabs(near_x.force.y()), 1e-3 * k * 0.02);
+  EXPECT_NEAR((near_x.closest - Vector2(0.05, 0.52)).norm(), 0.0, 1e-12);
+  // on a line: no force along it
+  const auto on = mic::grid_constraint(Vector2(0.05, 0.517), Vector2(0.0, 0.3), origin, h, k, 20.0);
+  EXPECT_NEAR(on.force.norm(), 0.0, 1e-12);
+  // across the diagonal, where the nearest line changes, the force is continuous
+  double worst = 0.0;
+  Vector2 last = mic::grid_constraint(Vector2(0.01, 0.5 + 0.012), Vector2::Zero(), origin, h, k, 0.0).force;
+  for (int i = 1; i <= 1000; ++i) {
+    const double x = 0.01 + 0.005 * i / 1000.0;  // the point crosses dx = dy at x = 0.012
+    const Vector2 f = mic::grid_constraint(Vector2(x, 0.5 + 0.012), Vector2::Zero(), origin, h, k, 0.0).force;
+    worst = std::max(worst, (f - last).norm());
+    last = f;
+  }
+  EXPECT_LT(worst, 0.01) << "N per 5 µm step";
+}
+
+TEST(MicConstraint, SwitchingReachToPathToFreeNeverStepsTheForce) {
+  Mic::Params p = no_gravity();
+  Mic law(manus(), p);
+  auto in = at(kCentre, Vector2(0.05, -0.05), 0.0);
+  law.reset(in);
+  Vector2 last = Vector2::Zero();
+  double worst = 0.0;
+  for (int k = 0; k < 3000; ++k) {
+    const double t = k * 0.001;
+    in = at(kCentre + Vector2(0.02 * std::sin(t), -0.05 * t), Vector2(0.02 * std::cos(t), -0.05), t);
+    in.period = Seconds(0.001);
+    in.move.active = k < 2500;
+    in.move.from = kCentre + Vector2(0.03, 0.0);  // a path 3 cm to the side of the hand
+    in.move.to = kTarget + Vector2(0.03, 0.0);
+    in.move.move_time_s = 1.0;
+    in.move.constrained = k >= 1000;
+    const auto out = law.update(in);
+    EXPECT_EQ(law.constrained(), k >= 1000 && k < 2500) << k;
+    const Vector2 f = endpoint_force(manus(), in.joint.position, out.tau_joint);
+    if (k > 0) worst = std::max(worst, (f - last).norm());
+    last = f;
+  }
+  // the path's spring is 500 N/m × 3 cm = 15 N when the mode switches: spread over the 50 ms blend
+  EXPECT_LT(worst, p.max_force_N * 0.001 / p.switch_blend_s + 0.2) << "N per tick";
+  ControllerConfig grid3;
+  grid3.set("mic", "grid_spacing_m", "0.05");
+  EXPECT_THROW((void)MinimalIntervention<robots::ManusVertical>::Params::from_config(grid3), ConfigError);
+  EXPECT_DOUBLE_EQ(Mic::Params::from_config(grid3).grid_spacing, 0.05);
 }
 
 }  // namespace

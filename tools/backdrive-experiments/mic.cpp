@@ -102,11 +102,10 @@ MoveRun run_move(MRig& rig, std::unique_ptr<hal::sim::Environment<2>> env, const
   run.task = &task;
   MoveRun m;
   // The tick that runs starts where the plant was at the previous call; the first starts at P1.
-  bool have_prev = true;
   Vector2 prev_true = centre;
   const auto out = rig.run(run, [&](const MRig::View& v, const MRig::Device& d) {
     const Vector2 p_now = d.plant().handle().position;
-    if (have_prev && v.input.move.active) {
+    if (v.input.move.active) {
       // The tick that just ran started where the plant was at the previous call.
       const double t = v.input.time_s;
       const double d_h = (target - prev_true).norm();
@@ -143,7 +142,6 @@ MoveRun run_move(MRig& rig, std::unique_ptr<hal::sim::Environment<2>> env, const
       }
     }
     prev_true = p_now;
-    have_prev = true;
   });
   m.safe_mode = out.safe_mode;
   return m;

@@ -54,7 +54,7 @@ constexpr double kRecovery = 0.3;     // the recovering patient: 30 % of the gap
 struct PerMove {
   std::vector<double> robot_share;    // mean upward force of the robot on the arm / W, per move (the plant)
   std::vector<double> missing_share;  // 1 − c_k of the patient during the move (the patient's truth)
-  std::vector<double> law_share;      // the law's F_g at the move's end / W
+  std::vector<double> law_share;      // the z part of the law's support_force at the move's end / W
   double max_force_N = 0.0;
   bool safe_mode = false;
   double settled_robot() const { return tail_mean(robot_share); }
@@ -95,7 +95,7 @@ PerMove run_reaches(WRig& rig, const Patient::Params& pp, std::uint64_t seed) {
   run.law = "mic";
   run.environment = std::move(patient);
   run.start = rig.at(centre);
-  run.seconds = (kMoves + 1) * (kMoveTime_s + kRest_s) + 0.5;  // the approach to P1, then the moves
+  run.seconds = (kMoves + 1) * (kMoveTime_s + kRest_s) + 0.5;  // the moves, and one more move's time to spare
   run.task = &task;
   PerMove m;
   std::int64_t number = -2;
@@ -181,8 +181,9 @@ Result run_weight_support(const Options& o) {
                         kArmWeight_N) +
                     fmt("%.3f (move 1), %.3f (move 4), %.3f (last 4 moves) of W", w.robot_share.front(),
                         w.robot_share[3], w.settled_robot()));
-  r.notes.push_back(fmt("the law's F_g at the moves' end: %.3f of W over the last 4 moves (it also carries the %.0f %% "
-                        "of the robot's own weight its model lacks); the motors' force peaked at %.1f N",
+  r.notes.push_back(fmt("the z part of the law's support_force (F_g and the axial support's, as applied) at the moves' "
+                        "end: %.3f of W over the last 4 moves (it also carries the %.0f %% of the robot's own weight "
+                        "its model lacks); the motors' force peaked at %.1f N",
                         PerMove::tail_mean(w.law_share), 100.0 * (rig.params.plant.mass_scale - 1.0), w.max_force_N));
   r.notes.push_back(fmt("recovering patient: missing share %.3f at move 1, %.4f at the last; the robot carried %.3f ",
                         rec.missing_share.front(), rec.missing_share.back(), peak_rec) +
@@ -204,6 +205,9 @@ Result run_weight_support(const Options& o) {
                             "002 eq. (18)-(21): the support settles at the share of the arm's weight the patient "
                             "cannot carry (1 - 0.6); the robot's mean upward force on the arm over each of the last "
                             "4 moves, from the plant, over W"));
+  r.checks.push_back(at_least("support_rises_first", peak_rec, 0.5 * rec.missing_share.front(),
+                              "the recovering patient's support first rises to what it misses: the robot's largest "
+                              "per-move share, at least half the share the patient misses in its first move"));
   r.checks.push_back(at_most("support_decays", rec.settled_robot(), 0.1 * peak_rec,
                              "002 eq. (21): eta_g lowers the support as the patient recovers; the robot's share over "
                              "the last 4 moves, at most a tenth of its largest per-move share"));

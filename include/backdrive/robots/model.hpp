@@ -20,6 +20,8 @@
 
 #include "backdrive/types.hpp"
 
+#include <limits>
+
 #include <concepts>
 
 namespace backdrive {
@@ -42,6 +44,15 @@ struct ActuatorLimits {
   Vector<N> q_min = Vector<N>::Constant(-1e9);
   Vector<N> q_max = Vector<N>::Constant(1e9);
   Vector<N> qd_max = Vector<N>::Constant(1e9);
+
+  /// The torque joint i may be asked for: its peak, else its continuous rating,
+  /// else (neither stated, <= 0) unbounded. The safety supervisor's torque limit
+  /// and every law that scales to it use this one rule.
+  double torque_bound(int i) const noexcept {
+    double lim = tau_peak[i];
+    if (!(lim > 0.0)) lim = tau_continuous[i];
+    return lim > 0.0 ? lim : std::numeric_limits<double>::infinity();
+  }
 };
 
 template <class M>

@@ -68,6 +68,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <string>
 
 namespace backdrive::controllers::mic {
@@ -196,13 +197,14 @@ inline double weight_feedback(double height_error, double v_up, const WeightSupp
 inline WeightSupport step_weight_support(const WeightSupport& prev, bool have_reference, double height_error,
                                          double v_up, double dt_s, const WeightSupportParams& p) noexcept {
   WeightSupport w;
-  w.feedforward = std::isfinite(prev.feedforward) ? std::clamp(prev.feedforward, 0.0, p.max) : p.initial;
+  const double max = std::max(0.0, p.max);
+  w.feedforward = std::isfinite(prev.feedforward) ? std::clamp(prev.feedforward, 0.0, max) : p.initial;
   if (!have_reference || !(dt_s > 0.0) || !std::isfinite(dt_s)) return w;
   w.feedback = weight_feedback(height_error, v_up, p);                         // 002 eq. (20)
   const double eta = std::min(1.0, p.decay * dt_s);
   w.feedforward = (1.0 - eta) * w.feedforward + p.gain * dt_s * w.feedback;  // 002 eq. (21)
-  w.feedforward = std::clamp(w.feedforward, 0.0, p.max);
-  w.feedback = std::clamp(w.feedback, -w.feedforward, p.max - w.feedforward);  // 0 ≤ F_g ≤ max (eq. 18)
+  w.feedforward = std::clamp(w.feedforward, 0.0, max);
+  w.feedback = std::clamp(w.feedback, -w.feedforward, max - w.feedforward);  // 0 ≤ F_g ≤ max (eq. 18)
   return w;
 }
 
@@ -223,8 +225,12 @@ inline WeightSplit split_weight_support(double f_g, double lambda_elbow = 0.7) n
 /// β_ref ≈ π/3, acting on the swivel of the elbow about the shoulder-wrist axis.
 struct RedundancyParams {
   double stiffness = 2.0;               // k_red [N·m/rad] ("very soft")
-  double damping = 0.2;                 // [N·m·s/rad] on the swivel rate
-  double reference = 1.0471975511965976;  // β_ref = π/3 [rad]
+  double damping = 0.2;                 // [N·m·s/rad] on β̇
+  // β_ref [rad], signed like β = asin(n_z): π/3 for one arm side, −π/3 for the
+  // other (n = a × u flips with the arm's side)
+  double reference = 1.0471975511965976;
+  double min_radius = 0.05;             // below this swivel radius the torque fades as (ρ/ρ_min)² [m]
+  double max_force_N = 20.0;            // the bound of |F_red| [N]
 };
 
 /// The force pair of 002 eq. (24) and the geometry behind it.
@@ -233,7 +239,7 @@ struct RedundancyForce {
   Vector3 wrist = Vector3::Zero();  // −F_red at the wrist [N]
   double torque = 0.0;              // τ_red about the shoulder-wrist axis [N·m]
   double radius = 0.0;              // ρ, the swivel arc's radius [m]
-  double angle = 0.0;               // β, the elbow axis's angle to the horizontal plane [rad], in [0, π/2]
+  double angle = 0.0;               // β = asin(n_z), the elbow axis's signed angle to the horizontal plane [rad]
   bool valid = false;               // false: arm straight (ρ ≈ 0) or shoulder at the wrist: no force
 };
 
@@ -241,11 +247,13 @@ struct RedundancyForce {
 /// the elbow's and wrist's velocities. With a the unit shoulder-wrist axis,
 /// c the elbow's foot on it, ρ = |e − c| and u = (e − c)/ρ, the swivel tangent
 /// n = a × u is the elbow joint axis (normal to the arm's plane). Rotating the
-/// elbow by dφ about a turns n by −u dφ, so with σ = sign(n_z) and
-/// β = asin(σ n_z): dβ/dφ = −σ u_z/√(u_z² + a_z²) (= −σ u_z/cos β, bounded).
-/// The impedance τ_red = −(k (β − β_ref) + b β̇) dβ/dφ with β̇ = dβ/dφ·φ̇ and
-/// φ̇ = (v_e − λ v_w)·n/ρ, λ = |c − s|/|w − s| (the shoulder at rest); the force
-/// F = τ_red/ρ along n at the elbow and −F at the wrist (zero net force; the
+/// elbow by dφ about a turns n by −u dφ, so with the signed β = asin(n_z)
+/// (smooth through a horizontal elbow axis): dβ/dφ = −u_z/√(u_z² + a_z²)
+/// (= −u_z/cos β, bounded). The impedance τ_red = −(k (β − β_ref) + b β̇) dβ/dφ
+/// with β̇ = dβ/dφ·φ̇ and φ̇ = (v_e − λ v_w)·n/ρ, λ = |c − s|/|w − s| (the
+/// shoulder at rest), faded by (ρ/ρ_min)² below ρ_min (F = τ/ρ would grow
+/// without bound as the arm straightens); the force F = τ_red/ρ along n at
+/// the elbow, |F| ≤ max_force_N, and −F at the wrist (zero net force; the
 /// torque about a is τ_red).
 inline RedundancyForce redundancy_force(const Vector3& shoulder, const Vector3& elbow, const Vector3& wrist,
                                         const Vector3& elbow_velocity, const Vector3& wrist_velocity,
@@ -262,20 +270,78 @@ inline RedundancyForce redundancy_force(const Vector3& shoulder, const Vector3& 
   if (!(r.radius > 1e-6)) return r;
   const Vector3 u = radial / r.radius;
   const Vector3 n = a.cross(u);
-  const double sigma = n.z() < 0.0 ? -1.0 : 1.0;
-  r.angle = std::asin(std::clamp(sigma * n.z(), 0.0, 1.0));
+  r.angle = std::asin(std::clamp(n.z(), -1.0, 1.0));
   const double cz = std::sqrt(u.z() * u.z() + a.z() * a.z());
-  const double dbeta = cz > 1e-12 ? -sigma * u.z() / cz : 0.0;
+  const double dbeta = cz > 1e-12 ? -u.z() / cz : 0.0;
   double swivel_rate = 0.0;
   if (elbow_velocity.allFinite() && wrist_velocity.allFinite()) {
     swivel_rate = (elbow_velocity - (along / length) * wrist_velocity).dot(n) / r.radius;
   }
   r.torque = -(p.stiffness * (r.angle - p.reference) + p.damping * dbeta * swivel_rate) * dbeta;
+  if (p.min_radius > 0.0 && r.radius < p.min_radius) {
+    const double f = r.radius / p.min_radius;
+    r.torque *= f * f;
+  }
+  const double limit = std::max(0.0, p.max_force_N) * r.radius;  // |F| = |τ|/ρ ≤ max_force_N
+  r.torque = std::clamp(r.torque, -limit, limit);
   r.elbow = (r.torque / r.radius) * n;  // 002 eq. (24)
   r.wrist = -r.elbow;
   r.valid = std::isfinite(r.torque) && r.elbow.allFinite();
   if (!r.valid) r = RedundancyForce{};
   return r;
+}
+
+/// The constrained mode's force (002 §3.2: "an impedance controller is used to
+/// constrain the movement of the hand to the grid").
+template <int N>
+struct ConstraintForce {
+  Vector<N> force = Vector<N>::Zero();    // [N, world]
+  Vector<N> closest = Vector<N>::Zero();  // the nearest point of the path or grid [m]
+  Vector<N> stiffness = Vector<N>::Zero();  // the diagonal of the constraint's stiffness [N/m]
+};
+
+/// Held on the segment from → to: F = −k (p − c) − b (v − (v·u)u), c the
+/// segment's nearest point (u its direction); past an end the spring pulls the
+/// hand back to that end. A segment of zero length is a point.
+template <int N>
+ConstraintForce<N> path_constraint(const Vector<N>& p, const Vector<N>& v, const Vector<N>& from, const Vector<N>& to,
+                                   double k, double b) noexcept {
+  ConstraintForce<N> c;
+  const Vector<N> seg = to - from;
+  const double length = seg.norm();
+  Vector<N> u = Vector<N>::Zero();
+  double s = 0.0;
+  if (length > 1e-12) {
+    u = seg / length;
+    s = std::clamp((p - from).dot(u), 0.0, length);
+  }
+  c.closest = from + s * u;
+  const Vector<N> across_v = v - v.dot(u) * u;
+  c.force = -k * (p - c.closest) - b * across_v;
+  c.stiffness = k * (Vector<N>::Ones() - u.cwiseProduct(u));
+  return c;
+}
+
+/// Held on a square grid in the plane (lines x = x₀ + i·h and y = y₀ + j·h
+/// through `origin`): the potential ½k·dx²dy²/(dx² + dy²), dx and dy the
+/// distances to the nearest line of each family, a smooth nearest-line spring
+/// (−k dx near a line x = const, zero along every line, no step where the
+/// nearest line changes; only at a cell's centre, an unstable point, does
+/// it turn), and damping across the line with the same weights.
+inline ConstraintForce<2> grid_constraint(const Vector2& p, const Vector2& v, const Vector2& origin, double h,
+                                          double k, double b) noexcept {
+  ConstraintForce<2> c;
+  c.closest = p;
+  if (!(h > 0.0)) return c;
+  const Vector2 r = p - origin;
+  const double dx = r.x() - h * std::round(r.x() / h), dy = r.y() - h * std::round(r.y() / h);
+  const double a = dx * dx, bb = dy * dy, sum = a + bb;
+  if (!(sum > 0.0)) return c;  // on an intersection
+  const double wx = bb * bb / (sum * sum), wy = a * a / (sum * sum);
+  c.force = Vector2(-k * dx * wx - b * wx * v.x(), -k * dy * wy - b * wy * v.y());
+  c.closest = a <= bb ? Vector2(p.x() - dx, p.y()) : Vector2(p.x(), p.y() - dy);
+  c.stiffness = Vector2(k * wx, k * wy);
+  return c;
 }
 
 /// Damping of one distance channel (position: N·s/m, orientation: N·m·s/rad).
@@ -450,8 +516,11 @@ namespace backdrive::controllers {
 /// task presents a move (ControlInput::move, target `to`), reaching: the
 /// reference distance starts at the hand's distance when the move appears and
 /// reaches zero move_time_s later (the task's t_m; Params::move_time_s when the
-/// task gives none); without one, free: the viscous medium only (−K_d⊥ v). A
-/// change of mode or target never steps the force: the difference between the
+/// task gives none); a move marked `constrained`: held on the path from → to
+/// (or, Params::grid_spacing > 0 in 2-D, on a square grid through `from`) by
+/// an impedance across it, the viscous medium along it (002 §3.2's third mode);
+/// without a move, free: the viscous medium only (−K_d⊥ v). A
+/// change of mode, target or path never steps the force: the difference between the
 /// last force and the new one decays linearly over Params::switch_blend_s.
 /// The adaptive stiffness K_x carries over from move to move (frozen between
 /// moves); eq. (17) steps before eq. (15) in each tick, so the force at t_k uses
@@ -505,6 +574,9 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
     double damping_ratio = 1.0;
     bool gravity_compensation = true;
     mic::WeightSupportParams weight{};     // 002 eq. (18)-(21), off unless weight_support: true
+    double constraint_stiffness = 500.0;   // the constrained mode's spring across the path [N/m]
+    double constraint_damping = 20.0;      // and its damper across it [N·s/m]
+    double grid_spacing = 0.0;             // > 0: constrained to a square grid of this spacing (2-D) [m]
 
     void validate(const std::string& file = kParamsInCode) const {
       detail::check_range(damping.along, file, "controller.mic.damping_along", 0.0, kMaxDamping);
@@ -527,6 +599,13 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
       detail::check_range(weight.fade, file, "controller.mic.weight_fade_m", 0.0, 1.0);
       detail::check_range(weight.max, file, "controller.mic.weight_max_N", 0.0, 1e3);
       detail::check_range(weight.initial, file, "controller.mic.weight_initial_N", 0.0, weight.max);
+      detail::check_range(constraint_stiffness, file, "controller.mic.constraint_stiffness", 0.0, kMaxStiffness);
+      detail::check_range(constraint_damping, file, "controller.mic.constraint_damping", 0.0, kMaxDamping);
+      detail::check_range(grid_spacing, file, "controller.mic.grid_spacing_m", 0.0, 10.0);
+      if (grid_spacing > 0.0 && kTask != 2) {
+        throw ConfigError(file, "controller.mic.grid_spacing_m",
+                          "the grid is a square grid in the plane: only for a 2-D task (set 0, the path from -> to)");
+      }
       if (weight.enabled && kVertical < 0) {
         throw ConfigError(file, "controller.mic.weight_support",
                           "a planar robot's handle moves in a horizontal plane: its task has no vertical axis for "
@@ -539,7 +618,8 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
                     "stiffness_gain", "stiffness_decay", "stiffness_epsilon_m", "stiffness_max", "move_time_s",
                     "max_force_N", "switch_blend_s", "damping_ratio", "gravity_compensation", "weight_support",
                     "weight_stiffness", "weight_damping", "weight_gain", "weight_decay", "weight_fade_m",
-                    "weight_initial_N", "weight_max_N"});
+                    "weight_initial_N", "weight_max_N", "constraint_stiffness", "constraint_damping",
+                    "grid_spacing_m"});
       Params p;
       const std::string form = s.word_or("reference", "feedforward");
       if (form == "feedforward") {
@@ -572,6 +652,9 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
       p.weight.fade = detail::read_number(s, "weight_fade_m", p.weight.fade);
       p.weight.initial = detail::read_number(s, "weight_initial_N", p.weight.initial);
       p.weight.max = detail::read_number(s, "weight_max_N", p.weight.max);
+      p.constraint_stiffness = detail::read_number(s, "constraint_stiffness", p.constraint_stiffness);
+      p.constraint_damping = detail::read_number(s, "constraint_damping", p.constraint_damping);
+      p.grid_spacing = detail::read_number(s, "grid_spacing_m", p.grid_spacing);
       p.validate(cfg.file);
       return p;
     }
@@ -584,7 +667,7 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
   }
 
   void reset(const Input& first) noexcept override {
-    reaching_ = false;
+    mode_ = Mode::kFree;
     stiffness_ = params_.stiffness.initial;
     last_force_.setZero();
     blend_offset_.setZero();
@@ -605,22 +688,28 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
       return out;
     }
     const bool move = in.move.active && in.move.to.allFinite();
-    // A new mode or target: start the reference and the force blend.
-    if (move != reaching_ || (move && in.move.to != target_)) {
-      if (move) {
-        target_ = in.move.to;
+    const Mode mode = !move ? Mode::kFree
+                      : in.move.constrained && in.move.from.allFinite() ? Mode::kConstrained
+                                                                         : Mode::kReach;
+    // A new mode or target (or path): start the reference and the force blend.
+    if (mode != mode_ || (mode != Mode::kFree && in.move.to != target_) ||
+        (mode == Mode::kConstrained && in.move.from != path_from_)) {
+      if (mode != Mode::kFree) target_ = in.move.to;
+      if (mode == Mode::kConstrained) path_from_ = in.move.from;
+      if (mode == Mode::kReach) {
         const double t_m = std::isfinite(in.move.move_time_s) && in.move.move_time_s > 0.0 ? in.move.move_time_s
                                                                                            : params_.move_time_s;
         reference_ = mic::DistanceReference(params_.reference, period_s(in));
         reference_.start((target_ - p).norm(), in.time_s, in.time_s + t_m);
         if constexpr (kVertical >= 0) start_height_ = p[kVertical];  // p_hz(t₀) of 002 eq. (19)
       }
-      reaching_ = move;
+      mode_ = mode;
       switch_pending_ = true;
     }
+    const bool reaching = mode_ == Mode::kReach;
     VecX force = VecX::Zero();
     out.x_ref = in.x_ref;
-    if (reaching_) {
+    if (reaching) {
       const mic::Reference& ref = reference_.advance(in.time_s);
       // 002 eq. (17) first: the support of eq. (15) at t_k uses K_x(t_k), which holds this tick's lag.
       stiffness_ = mic::adapt_stiffness(stiffness_, (target_ - p).norm() - ref.distance, period_s(in),
@@ -643,17 +732,36 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
       } else {
         out.fault_bits |= kFaultNaN;
       }
+    } else if (mode_ == Mode::kConstrained) {
+      // 002 §3.2's third mode: held on the path (or grid) by an impedance, the viscous medium along it
+      mic::ConstraintForce<kTask> c;
+      if constexpr (kTask == 2) {
+        if (params_.grid_spacing > 0.0) {
+          c = mic::grid_constraint(p, v, path_from_, params_.grid_spacing, params_.constraint_stiffness,
+                                   params_.constraint_damping);
+        } else {
+          c = mic::path_constraint<kTask>(p, v, path_from_, target_, params_.constraint_stiffness,
+                                          params_.constraint_damping);
+        }
+      } else {
+        c = mic::path_constraint<kTask>(p, v, path_from_, target_, params_.constraint_stiffness,
+                                        params_.constraint_damping);
+      }
+      force = c.force - params_.damping.across * v;
+      out.x_ref = c.closest;
+      out.stiffness = c.stiffness;
+      out.support_force = c.force;
     } else {
       force = -params_.damping.across * v;  // free: the viscous medium
     }
     if constexpr (kVertical >= 0) {
       if (params_.weight.enabled) {
         // 002 eq. (18)-(21): in every mode; the feedback part only while a reference exists.
-        const double h_ref = reaching_ ? mic::reference_height(start_height_, target_[kVertical],
+        const double h_ref = reaching ? mic::reference_height(start_height_, target_[kVertical],
                                                                reference_.reference().distance,
                                                                reference_.start_distance())  // eq. (19)
                                        : p[kVertical];
-        weight_ = mic::step_weight_support(weight_, reaching_, h_ref - p[kVertical], v[kVertical], period_s(in),
+        weight_ = mic::step_weight_support(weight_, reaching, h_ref - p[kVertical], v[kVertical], period_s(in),
                                            params_.weight);
         force[kVertical] += weight_.force();  // up, at the handle (an end-effector robot: eq. 22-23 with λ_w = 1)
         out.support_force[kVertical] += weight_.force();
@@ -693,7 +801,8 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
   const Params& params() const noexcept { return params_; }
   double stiffness() const noexcept { return stiffness_; }
   const mic::DistanceReference& reference() const noexcept { return reference_; }
-  bool reaching() const noexcept { return reaching_; }
+  bool reaching() const noexcept { return mode_ == Mode::kReach; }
+  bool constrained() const noexcept { return mode_ == Mode::kConstrained; }
   /// The arm-weight support of the last tick, 002 eq. (18) (zero unless Params::weight.enabled).
   const mic::WeightSupport& weight_support() const noexcept { return weight_; }
 
@@ -702,9 +811,8 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
   double torque_scale(const Vector<kDof>& tau_force, const Vector<kDof>& tau_gravity) const noexcept {
     double s = 1.0;
     for (int i = 0; i < kDof; ++i) {
-      double lim = model_.limits.tau_peak[i];
-      if (!(lim > 0.0)) lim = model_.limits.tau_continuous[i];
-      if (!(lim > 0.0) || !std::isfinite(lim) || tau_force[i] == 0.0) continue;
+      const double lim = model_.limits.torque_bound(i);  // the safety stage's torque limit
+      if (!std::isfinite(lim) || tau_force[i] == 0.0) continue;
       const double room = (tau_force[i] > 0.0 ? lim - tau_gravity[i] : lim + tau_gravity[i]) / std::fabs(tau_force[i]);
       s = std::min(s, std::max(0.0, room));
     }
@@ -720,9 +828,11 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
   Params params_;
   mic::DistanceReference reference_;
   double stiffness_ = 0.0;
-  bool reaching_ = false;
+  enum class Mode : std::uint8_t { kFree, kReach, kConstrained };
+  Mode mode_ = Mode::kFree;
   bool switch_pending_ = false;
   VecX target_ = VecX::Zero();
+  VecX path_from_ = VecX::Zero();
   VecX axis_ = VecX::Unit(kTask - 1);
   VecX last_force_ = VecX::Zero();
   VecX blend_offset_ = VecX::Zero();

@@ -118,11 +118,7 @@ struct SafetyParams {
   template <RobotModel M>
   static SafetyParams from_model(const M& model) {
     SafetyParams p;
-    for (int i = 0; i < Dof; ++i) {
-      double lim = model.limits.tau_peak[i];
-      if (!(lim > 0.0)) lim = model.limits.tau_continuous[i];
-      p.tau_limit[i] = lim > 0.0 ? lim : std::numeric_limits<double>::infinity();
-    }
+    for (int i = 0; i < Dof; ++i) p.tau_limit[i] = model.limits.torque_bound(i);
     p.qd_limit = model.limits.qd_max;
     p.q_min = model.limits.q_min;
     p.q_max = model.limits.q_max;

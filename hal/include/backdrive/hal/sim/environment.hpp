@@ -271,8 +271,8 @@ class PassiveArm final : public Environment<TaskDim> {
 /// 3-D or 1-D task, world z up): the patient carries carried_fraction of the
 /// arm's weight W; the rest, (1 − c)·W, pulls the handle down, added to the
 /// force above. A recovering patient (recovery_per_move r > 0) closes the
-/// share r of the gap to carrying it all with each new target:
-/// c_k = 1 − (1 − c_0)(1 − r)^k after k targets.
+/// share r of the gap to carrying it all with each move it completes (at the
+/// next target): c_k = 1 − (1 − c_0)(1 − r)^k in the move after k moves.
 ///
 /// A disturbance across the path (push_N > 0, 002 Fig. 7): push_delay_s after
 /// the move's onset, a half-sine pulse of peak push_N and push_duration_s
@@ -336,6 +336,7 @@ class ActivePatient final : public Environment<TaskDim> {
     last_force_ = VecX::Zero();
     intent_ = MinJerkSample<TaskDim>{};
     carried_ = p_.carried_fraction;
+    moved_before_ = false;
   }
 
   void set_target(const VecX& target_world, double t) noexcept override {
@@ -399,7 +400,8 @@ class ActivePatient final : public Environment<TaskDim> {
     moving_ = true;
     drift_dir_ = detail::perpendicular<TaskDim>(VecX(to - from));
     drift_sign_ = rng_.uniform() < 0.5 ? -1.0 : 1.0;
-    carried_ = 1.0 - (1.0 - carried_) * (1.0 - p_.recovery_per_move);  // a recovering arm
+    if (moved_before_) carried_ = 1.0 - (1.0 - carried_) * (1.0 - p_.recovery_per_move);  // a recovering arm
+    moved_before_ = true;
     push_start_s_ = t + p_.onset_delay_s + p_.push_delay_s;
   }
 
@@ -439,6 +441,7 @@ class ActivePatient final : public Environment<TaskDim> {
   MinJerkSample<TaskDim> intent_{};
   VecX last_force_ = VecX::Zero();
   double carried_ = 1.0;
+  bool moved_before_ = false;
   double push_start_s_ = 0.0;
 };
 
