@@ -249,6 +249,11 @@ json patient_conditions(const typename hal::sim::ActivePatient<N>::Params& pp) {
     c["carried_fraction"] = pp.carried_fraction;
     c["recovery_per_move"] = pp.recovery_per_move;
   }
+  if (pp.push_N > 0.0) {
+    c["push_N"] = pp.push_N;
+    c["push_delay_s"] = pp.push_delay_s;
+    c["push_duration_s"] = pp.push_duration_s;
+  }
   return c;
 }
 inline json patient_conditions(const hal::sim::ActivePatient<2>::Params& pp) { return patient_conditions<2>(pp); }

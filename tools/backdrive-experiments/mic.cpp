@@ -283,9 +283,6 @@ Result run_mic_perturbed(const Options& o) {
   add_conditions(r, rig);
   const hal::sim::ActivePatient<2>::Params pp = pushed_patient();
   r.conditions["patient"] = patient_conditions(pp);
-  r.conditions["patient"]["push_N"] = pp.push_N;
-  r.conditions["patient"]["push_delay_s"] = pp.push_delay_s;
-  r.conditions["patient"]["push_duration_s"] = pp.push_duration_s;
   r.conditions["control"] = "the same patient and push under the back-wall channel (controller.channel), whose side "
                             "walls do pull the hand back to the line";
   const auto run_with = [&](const std::string& law) {
