@@ -1,4 +1,4 @@
-// The minimal-intervention controller (002 eq. 2-17; controllers/minimal_intervention.hpp):
+// The minimal-intervention controller (002 eq. 2-24; controllers/minimal_intervention.hpp):
 // the reference distance in both forms (13)/(14), the adaptive stiffness (17)
 // against its closed-form rates, the support of (15) in each region, the
 // degenerate cases 002 leaves open (the hand at the target, eq. 4 at the

@@ -734,16 +734,16 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
       }
     } else if (mode_ == Mode::kConstrained) {
       // 002 §3.2's third mode: held on the path (or grid) by an impedance, the viscous medium along it
+      bool on_grid = false;  // (validate() allows a grid only in 2-D)
       mic::ConstraintForce<kTask> c;
       if constexpr (kTask == 2) {
-        if (params_.grid_spacing > 0.0) {
+        on_grid = params_.grid_spacing > 0.0;
+        if (on_grid) {
           c = mic::grid_constraint(p, v, path_from_, params_.grid_spacing, params_.constraint_stiffness,
                                    params_.constraint_damping);
-        } else {
-          c = mic::path_constraint<kTask>(p, v, path_from_, target_, params_.constraint_stiffness,
-                                          params_.constraint_damping);
         }
-      } else {
+      }
+      if (!on_grid) {
         c = mic::path_constraint<kTask>(p, v, path_from_, target_, params_.constraint_stiffness,
                                         params_.constraint_damping);
       }
@@ -849,7 +849,7 @@ struct MicLaw {
   static constexpr bool kSuppliesEnergy = true;
   static constexpr const char* kDescription =
       "minimal-intervention controller: support toward the target only while the hand lags the minimum-jerk "
-      "reference distance, adaptive stiffness, the patient's own path (002 eq. 2-17)";
+      "reference distance, adaptive stiffness and arm-weight support, the patient's own path (002 eq. 2-24)";
   template <RobotModel M>
   using Type = MinimalIntervention<M>;
 };
