@@ -336,7 +336,6 @@ class ActivePatient final : public Environment<TaskDim> {
     last_force_ = VecX::Zero();
     intent_ = MinJerkSample<TaskDim>{};
     carried_ = p_.carried_fraction;
-    moved_before_ = false;
   }
 
   void set_target(const VecX& target_world, double t) noexcept override {
@@ -397,11 +396,11 @@ class ActivePatient final : public Environment<TaskDim> {
  private:
   void begin_move(const VecX& from, const VecX& to, double t) noexcept {
     traj_ = MinJerkTrajectory<TaskDim>(from, to, t + p_.onset_delay_s, p_.movement_duration_s);
+    // a recovering arm: each move after the first starts with the gap narrowed by r
+    if (moving_) carried_ = 1.0 - (1.0 - carried_) * (1.0 - p_.recovery_per_move);
     moving_ = true;
     drift_dir_ = detail::perpendicular<TaskDim>(VecX(to - from));
     drift_sign_ = rng_.uniform() < 0.5 ? -1.0 : 1.0;
-    if (moved_before_) carried_ = 1.0 - (1.0 - carried_) * (1.0 - p_.recovery_per_move);  // a recovering arm
-    moved_before_ = true;
     push_start_s_ = t + p_.onset_delay_s + p_.push_delay_s;
   }
 
@@ -441,7 +440,6 @@ class ActivePatient final : public Environment<TaskDim> {
   MinJerkSample<TaskDim> intent_{};
   VecX last_force_ = VecX::Zero();
   double carried_ = 1.0;
-  bool moved_before_ = false;
   double push_start_s_ = 0.0;
 };
 
