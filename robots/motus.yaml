@@ -102,6 +102,14 @@ controller:
     rolloff_hz: 150
     integral_limit_N: [10, 10]
     gravity_compensation: true
+  admittance:               # the low-level admittance structure of 002 Fig. 5 beneath the law (docs/controllers/admittance.md)
+    enabled: false          # true: law -> admittance -> passivity; admittance-zcl measures it with these values
+    mass: [1, 1]            # m_c of jY_c = 1/(m_c s + b_c), kg (below ~0.5 kg unstable against a stiff hand)
+    damping: [10, 10]       # b_c, N·s/m
+    velocity_gain: [100, 100]     # k_p of jD, N·s/m
+    position_gain: [1000, 1000]   # k_i of jD, N/m
+    friction_compensation: true   # the model's friction in jZ_r-hat
+    inertia_compensation: 0       # share of the model's inertia in jZ_r-hat (needs q-ddot: see the docs)
   passivity:
     controller: false
     max_damping: 500

@@ -25,7 +25,7 @@ ControllerConfig read_controller_config(const config::YamlSection& root) {
   ControllerConfig cfg;
   cfg.file = root.file();
   const config::YamlSection s = root.section_or_empty("controller");
-  std::vector<std::string> allowed = {"name", "passivity", "safety"};
+  std::vector<std::string> allowed = {"name", "passivity", "admittance", "safety"};
   for (const auto& n : law_names()) allowed.push_back(n);
   s.allow_only(allowed);
   std::vector<std::string> laws = law_names();

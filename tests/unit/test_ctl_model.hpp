@@ -68,6 +68,20 @@ inline SingularityInfo singularity(const Skewed&, const Vector2&) noexcept { ret
 static_assert(RobotModel<Slider>);
 static_assert(RobotModel<Skewed>);
 
+/// One tick's input on a 1-DOF robot with J = 1 (a Slider): joint and handle at x
+/// moving at v, the hand's force fe (filtered and raw alike), at loop time t.
+inline ControlInput<1, 1> input1(double x, double v, double fe, double t = 0.0) {
+  ControlInput<1, 1> in;
+  in.time_s = t;
+  in.joint.position << x;
+  in.joint.velocity << v;
+  in.task.position << x;
+  in.task.velocity << v;
+  in.force_world << fe;
+  in.force_world_raw << fe;
+  return in;
+}
+
 /// A Slider plant closed with a law at `rate_hz`, integrated with RK4 at
 /// `substeps` per tick. The environment is a callable f(t, x, v) -> F_e.
 struct SliderSim {

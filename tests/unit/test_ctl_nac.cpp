@@ -15,21 +15,10 @@
 using namespace backdrive;
 using namespace backdrive::controllers;
 using ctl_test::Slider;
+using ctl_test::input1;
 using ctl_test::Skewed;
 
 namespace {
-
-ControlInput<1, 1> input1(double t, double x, double v, double fe) {
-  ControlInput<1, 1> in;
-  in.time_s = t;
-  in.joint.position << x;
-  in.joint.velocity << v;
-  in.task.position << x;
-  in.task.velocity << v;
-  in.force_world << fe;
-  in.force_world_raw << fe;
-  return in;
-}
 
 NaturalAdmittance<Slider>::Params nac_params(double kv, double ki, double mass_scale) {
   NaturalAdmittance<Slider>::Params p;

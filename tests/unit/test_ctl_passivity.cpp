@@ -10,6 +10,7 @@
 using namespace backdrive;
 using namespace backdrive::controllers;
 using ctl_test::Slider;
+using ctl_test::input1;
 
 namespace {
 /// A law that returns a fixed torque, to see what the layer adds.
@@ -26,16 +27,6 @@ class Constant final : public Controller<1, 1> {
  private:
   double tau_;
 };
-ControlInput<1, 1> input1(double x, double v, double fe) {
-  ControlInput<1, 1> in;
-  in.joint.position << x;
-  in.joint.velocity << v;
-  in.task.position << x;
-  in.task.velocity << v;
-  in.force_world << fe;
-  in.force_world_raw << fe;
-  return in;
-}
 }  // namespace
 
 // Sign convention: positive = energy from the environment into the robot. A

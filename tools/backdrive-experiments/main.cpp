@@ -65,6 +65,10 @@ const std::vector<Experiment>& registry() {
                          "arm-weight support settles at the share of the arm's weight a weak patient cannot carry, "
                          "and falls toward zero as a patient recovers (002 eq. 18-21)",
        &run_weight_support},
+      {"admittance-zcl", "CBM-Motus with the simple impedance law on the low-level admittance structure: the "
+                         "closed-loop impedance the hand feels, measured with a swept sine, against 002 eq. (30), "
+                         "and its approach to Z_e + Y_c^-1 and Z_e (eq. 31)",
+       &run_admittance_zcl},
   };
   return list;
 }

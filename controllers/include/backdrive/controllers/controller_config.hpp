@@ -7,6 +7,7 @@
 //       stiffness: [2000, 2000] # N/m, one entry per task axis (one number: all axes)
 //       damping: [40, 40]
 //       gravity_compensation: true
+//     admittance: {...}         # the low-level admittance structure beneath the law (off by default)
 //     passivity: {...}          # the passivity layer around every law
 //     safety: {...}             # the safety supervisor's overrides of the model's limits
 //

@@ -2,9 +2,13 @@
 // Build a law by name (the table of laws.hpp) from the `controller:` section of
 // a robot yaml, wrapped in the passivity layer (passivity.hpp): the observer's
 // energy is in every ControlOutput, and the passivity controller acts when
-// `controller: passivity: controller: true`. The safety supervisor is not a
+// `controller: passivity: controller: true`. With `controller: admittance:
+// enabled: true` the law sits on the low-level admittance structure of 002
+// Fig. 5 (admittance.hpp), inside the passivity layer: law → admittance →
+// passivity, so the observer sees the port the hand feels. The safety supervisor is not a
 // wrapper: it is the tick's safety stage (make_safety).
 
+#include "backdrive/controllers/admittance.hpp"
 #include "backdrive/controllers/controller_config.hpp"
 #include "backdrive/controllers/laws.hpp"
 #include "backdrive/controllers/passivity.hpp"
@@ -59,7 +63,8 @@ inline bool law_supplies_energy(const std::string& name) {
   return supplies;
 }
 
-/// The law wrapped in the passivity layer (observer always; the controller if
+/// The law, on the admittance structure if `controller: admittance: enabled`,
+/// wrapped in the passivity layer (observer always; the controller if
 /// configured and the law is not assistive, law_supplies_energy).
 /// `command_latency_ticks`: the device's (Device::command_latency_ticks()).
 template <RobotModel M>
@@ -68,7 +73,10 @@ std::unique_ptr<PassivityLayer<M>> make_controller(const std::string& name, cons
   PassivityParams pp = PassivityParams::from_config(cfg);
   pp.command_latency_ticks = command_latency_ticks;
   if (law_supplies_energy(name)) pp.controller_enabled = false;
-  return std::make_unique<PassivityLayer<M>>(model, make_law(name, cfg, model), pp);
+  std::unique_ptr<Controller<M::kDof, M::kTaskDim>> law = make_law(name, cfg, model);
+  const auto ap = AdmittanceParams<M::kDof>::from_config(cfg);
+  if (ap.enabled) law = std::make_unique<AdmittanceLayer<M>>(model, std::move(law), ap, law_adds_gravity<M>(name, cfg));
+  return std::make_unique<PassivityLayer<M>>(model, std::move(law), pp);
 }
 
 /// The supervisor's limits for law `name` (model limits, then `controller: safety:`).
