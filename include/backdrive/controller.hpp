@@ -25,6 +25,12 @@ struct MoveGuidance {
   // 002 §3.2's third mode, for laws that have it (mic): the hand is held on the
   // path from → to (or the law's grid) by an impedance and moves freely along it.
   bool constrained = false;
+  // 002 Fig. 11, for laws that have it (mic): the target moves along the task's
+  // path and `to` is where it is now; the law keeps the hand within
+  // lead_distance_m of it (the reference distance d_r the task adapts, smaller
+  // where the path curves; NaN: the law's own value).
+  bool moving_target = false;
+  double lead_distance_m = std::numeric_limits<double>::quiet_NaN();
   // The aim stiffness k the task asks for [N/m] (the progressive algorithm's,
   // 000 section III); NaN: the law's own configured value.
   double aim_stiffness = std::numeric_limits<double>::quiet_NaN();

@@ -856,4 +856,169 @@ TEST(MicConstraint, SwitchingReachToPathToFreeNeverStepsTheForce) {
   EXPECT_DOUBLE_EQ(Mic::Params::from_config(grid3).grid_spacing, 0.05);
 }
 
+// ---- the moving target (002 Fig. 11)
+
+// A target moving at constant velocity: a hand travelling with it inside the
+// sphere of radius d_r feels nothing (the relative velocity is zero, the hand
+// is ahead of the reference); a hand that falls behind by more than d_r is
+// pushed toward the target, and the moving `to` never restarts anything.
+TEST(MicTrack, TheSphereTravelsWithTheTargetAndOnlyALagBeyondItIsSupported) {
+  Mic law(manus(), no_gravity());
+  const Vector2 v_t(0.1, 0.0);
+  const double lead = 0.03;
+  auto input = [&](double t, const Vector2& offset, const Vector2& v_hand) {
+    const Vector2 target = kCentre + Vector2(-0.1, -0.05) + v_t * t;
+    auto in = at(target + offset, v_hand, t);
+    in.period = Seconds(0.001);
+    in.move.active = true;
+    in.move.from = kCentre;
+    in.move.to = target;
+    in.move.moving_target = true;
+    in.move.lead_distance_m = lead;
+    return in;
+  };
+  auto in = input(0.0, Vector2(-0.02, 0.0), v_t);
+  law.reset(in);
+  Mic behind = law;
+  double worst = 0.0;
+  for (int k = 0; k <= 1000; ++k) {
+    // 2 cm beside the target (inside the 3 cm sphere), moving with it: across ψ_z, so the medium
+    // would damp the hand's own 0.1 m/s (1 N) if it acted on the absolute velocity
+    const auto i1 = input(0.001 * k, Vector2(0.0, -0.02), v_t);
+    const auto out = law.update(i1);
+    EXPECT_TRUE(law.tracking());
+    if (k > 100) worst = std::max(worst, endpoint_force(manus(), i1.joint.position, out.tau_joint).norm());
+  }
+  EXPECT_LT(worst, 1e-6) << "N: inside the sphere, moving with the target";
+  Vector2 f = Vector2::Zero();
+  for (int k = 0; k <= 1000; ++k) {
+    const auto i2 = input(0.001 * k, Vector2(-0.05, 0.0), v_t);  // 5 cm behind: 2 cm beyond the sphere
+    const auto out = behind.update(i2);
+    f = endpoint_force(manus(), i2.joint.position, out.tau_joint);
+    EXPECT_NEAR((out.x_ref - (i2.move.to - lead * Vector2::UnitX())).norm(), 0.0, 1e-9);
+  }
+  EXPECT_NEAR(f.x(), behind.stiffness() * 0.02, 1e-6) << "K_x times the lag beyond the sphere, toward the target";
+  EXPECT_GT(f.x(), 1.0);
+  EXPECT_NEAR(f.y(), 0.0, 1e-6);
+  EXPECT_GT(behind.stiffness(), law.stiffness()) << "002 eq. (17) on the lag beyond d_r";
+}
+
+TEST(MicTrack, EnteringAndLeavingTheMovingTargetNeverStepsTheForce) {
+  Mic::Params p = no_gravity();
+  Mic law(manus(), p);
+  auto in = at(kCentre, Vector2(0.05, -0.05), 0.0);
+  law.reset(in);
+  Vector2 last = Vector2::Zero();
+  double worst = 0.0;
+  for (int k = 0; k < 3000; ++k) {
+    const double t = k * 0.001;
+    in = at(kCentre + Vector2(0.02 * std::sin(t), -0.05 * t), Vector2(0.02 * std::cos(t), -0.05), t);
+    in.period = Seconds(0.001);
+    in.move.active = k < 2500;
+    in.move.from = kCentre;
+    in.move.move_time_s = 1.0;
+    in.move.moving_target = k >= 1000;
+    in.move.to = k >= 1000 ? Vector2(kTarget + Vector2(0.05 - 0.1 * t, 0.0)) : kTarget;
+    in.move.lead_distance_m = 0.01;
+    const auto out = law.update(in);
+    EXPECT_TRUE(out.tau_joint.allFinite());
+    const Vector2 f = endpoint_force(manus(), in.joint.position, out.tau_joint);
+    if (k > 0) worst = std::max(worst, (f - last).norm());
+    last = f;
+  }
+  EXPECT_LT(worst, p.max_force_N * 0.001 / p.switch_blend_s + 0.2) << "N per tick";
+  ControllerConfig cfg;
+  cfg.set("mic", "lead_distance_m", "0.05");
+  EXPECT_DOUBLE_EQ(Mic::Params::from_config(cfg).lead_distance_m, 0.05);
+  cfg.set("mic", "lead_distance_m", "-1");
+  EXPECT_THROW((void)Mic::Params::from_config(cfg), ConfigError);
+}
+
+// d_r's rate is the reference's approach speed (eq. 12's sign): a shrinking lead asks the hand to
+// close in, so it pushes harder than a steady lead of the same size; a tick without a lead holds
+// the last one; a jump of the task's lead is followed smoothly (eq. 14's generator over lead_time_s).
+TEST(MicTrack, AShrinkingLeadPushesHarderAMissingOneHoldsAndAJumpIsRateLimited) {
+  auto input = [&](double t, double lead) {
+    const Vector2 target = kCentre + Vector2(-0.1, -0.05);
+    auto in = at(target + Vector2(-0.05, 0.0), Vector2::Zero(), t);
+    in.period = Seconds(0.001);
+    in.move.active = true;
+    in.move.from = kCentre;
+    in.move.to = target;
+    in.move.moving_target = true;
+    in.move.lead_distance_m = lead;
+    return in;
+  };
+  auto axial = [&](Mic& law, const ControlInput<2, 2>& in) {
+    return endpoint_force(manus(), in.joint.position, law.update(in).tau_joint).x();
+  };
+  // The axial force less the spring's K_x (d_h − d_r) is the damping on the approach speeds: zero for a
+  // steady lead (hand at rest), toward the target (> 0) while the lead shrinks (d_r from x_ref).
+  auto damping_part = [&](Mic& law, const ControlInput<2, 2>& in) {
+    const auto out = law.update(in);
+    const double f = endpoint_force(manus(), in.joint.position, out.tau_joint).x();
+    const double d_r = (in.move.to - out.x_ref).norm();
+    return f - law.stiffness() * ((in.move.to - in.task.position).norm() - d_r);
+  };
+  Mic steady(manus(), no_gravity()), shrinking(manus(), no_gravity());
+  steady.reset(input(0.0, 0.03));
+  shrinking.reset(input(0.0, 0.03));
+  double f_steady = 0.0, f_shrinking = 0.0;
+  for (int k = 0; k <= 300; ++k) {
+    const double t = 0.001 * k;
+    f_steady = damping_part(steady, input(t, 0.03));
+    f_shrinking = damping_part(shrinking, input(t, k < 200 ? 0.03 : 0.03 - 0.05 * (t - 0.2)));  // −0.05 m/s
+  }
+  EXPECT_NEAR(f_steady, 0.0, 1e-6);
+  EXPECT_GT(f_shrinking, 0.1) << "N: the reference approaches, the damping pushes toward the target";
+  f_steady = endpoint_force(manus(), input(0.3, 0.03).joint.position, steady.update(input(0.3, 0.03)).tau_joint).x();
+  // a missing lead holds the last one: no change of force
+  Mic holding = steady;
+  const double f_before = axial(holding, input(0.301, 0.03));
+  const double f_nan = axial(holding, input(0.302, std::numeric_limits<double>::quiet_NaN()));
+  EXPECT_NEAR(f_nan, f_before, 0.05);
+  // a lead that jumps from 3 cm to 0: d_r follows it over lead_time_s (0.3 s), smoothly
+  Mic jumping = steady;
+  double worst = 0.0, last = axial(jumping, input(0.301, 0.03));
+  for (int k = 302; k < 800; ++k) {
+    const double f = axial(jumping, input(0.001 * k, 0.0));
+    worst = std::max(worst, std::abs(f - last));
+    last = f;
+  }
+  EXPECT_LT(worst, 1.0) << "N per tick";
+  EXPECT_GT(last, f_steady + 10.0 * 0.02) << "and the force did rise: K_x times the 3 cm more of lag";
+}
+
+// Entering the moving target within the blend of another switch: the held tick does not add the
+// old blend a second time.
+TEST(MicTrack, ReenteringWithinABlendDoesNotDoubleTheForce) {
+  Mic law(manus(), no_gravity());
+  const Vector2 target = kCentre + Vector2(-0.1, -0.05);
+  auto input = [&](int k, bool active) {
+    auto in = at(target + Vector2(-0.05, 0.0), Vector2::Zero(), 0.001 * k);
+    in.period = Seconds(0.001);
+    in.move.active = active;
+    in.move.from = kCentre;
+    in.move.to = target;
+    in.move.moving_target = true;
+    in.move.lead_distance_m = 0.01;
+    return in;
+  };
+  Mic control(manus(), no_gravity());  // the same without the gap
+  law.reset(input(0, true));
+  control.reset(input(0, true));
+  double f_max = 0.0, f_control = 0.0;
+  for (int k = 0; k < 400; ++k) {
+    const auto in = input(k, k != 300);  // one tick without a move at 0.3 s
+    const double f = endpoint_force(manus(), in.joint.position, law.update(in).tau_joint).norm();
+    const double fc = endpoint_force(manus(), in.joint.position, control.update(input(k, true)).tau_joint).norm();
+    if (k >= 300) {
+      f_max = std::max(f_max, f);
+      f_control = std::max(f_control, fc);
+    }
+  }
+  EXPECT_GT(f_control, 1.0);
+  EXPECT_LT(f_max, f_control + 0.1) << "N: no doubled force after the re-entry (the force grows with K_x anyway)";
+}
+
 }  // namespace

@@ -133,6 +133,7 @@ Result run_mic_adaptive_stiffness(const Options&);
 Result run_weight_support(const Options&);
 Result run_mic_perturbed(const Options&);
 Result run_admittance_zcl(const Options&);
+Result run_moving_target(const Options&);
 
 void write_svg(const Plot& plot, const std::filesystem::path& file);
 

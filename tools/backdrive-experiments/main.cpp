@@ -69,6 +69,10 @@ const std::vector<Experiment>& registry() {
                          "closed-loop impedance the hand feels, measured with a swept sine, against 002 eq. (30), "
                          "and its approach to Z_e + Y_c^-1 and Z_e (eq. 31)",
        &run_admittance_zcl},
+      {"moving-target", "000's MIT-MANUS under the minimal-intervention controller with a target moving along a "
+                        "spline: a small reference distance holds the hand to the path, a large one leaves the "
+                        "patient its own; via points switch without a force step (002 Fig. 11)",
+       &run_moving_target},
   };
   return list;
 }

@@ -519,6 +519,14 @@ namespace backdrive::controllers {
 /// task gives none); a move marked `constrained`: held on the path from → to
 /// (or, Params::grid_spacing > 0 in 2-D, on a square grid through `from`) by
 /// an impedance across it, the viscous medium along it (002 §3.2's third mode);
+/// a move marked `moving_target` (002 Fig. 11): the target moves along the
+/// task's path (`to` each tick), the reference sphere of radius d_r (the task's
+/// lead_distance_m, Params::lead_distance_m when it gives none; a change of it
+/// followed by eq. (14)'s generator over lead_time_s) travels with it, and eq. (12)-(17) act on the hand's distance
+/// and velocity relative to the target (its velocity the difference of `to`,
+/// d_r's rate the difference of the lead; the medium across ψ_z damps the
+/// velocity relative to the target too, so it carries the hand along with it;
+/// a `to` that moves faster than kMaxTargetSpeed is a new target, blended);
 /// without a move, free: the viscous medium only (−K_d⊥ v). A
 /// change of mode, target or path never steps the force: the difference between the
 /// last force and the new one decays linearly over Params::switch_blend_s.
@@ -558,6 +566,8 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
 
   static constexpr double kMaxStiffness = 1e5;  // N/m: the Params range
   static constexpr double kMaxDamping = 1e4;    // N·s/m
+  /// A moving target faster than this between two ticks jumped (002 Fig. 11's target travels) [m/s].
+  static constexpr double kMaxTargetSpeed = 5.0;
   /// The task axis that points up (world z): the last of a 3-D or 1-D (vertical) task; none in a planar one.
   static constexpr int kVertical = kTask == 2 ? -1 : kTask - 1;
 
@@ -577,6 +587,8 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
     double constraint_stiffness = 500.0;   // the constrained mode's spring across the path [N/m]
     double constraint_damping = 20.0;      // and its damper across it [N·s/m]
     double grid_spacing = 0.0;             // > 0: constrained to a square grid of this spacing (2-D) [m]
+    double lead_distance_m = 0.02;         // a moving target's d_r when the task gives none (002 Fig. 11) [m]
+    double lead_time_s = 0.3;              // d_r follows a change of the task's lead over this (eq. 14) [s]
 
     void validate(const std::string& file = kParamsInCode) const {
       detail::check_range(damping.along, file, "controller.mic.damping_along", 0.0, kMaxDamping);
@@ -602,6 +614,8 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
       detail::check_range(constraint_stiffness, file, "controller.mic.constraint_stiffness", 0.0, kMaxStiffness);
       detail::check_range(constraint_damping, file, "controller.mic.constraint_damping", 0.0, kMaxDamping);
       detail::check_range(grid_spacing, file, "controller.mic.grid_spacing_m", 0.0, 10.0);
+      detail::check_range(lead_distance_m, file, "controller.mic.lead_distance_m", 0.0, 10.0);
+      detail::check_range(lead_time_s, file, "controller.mic.lead_time_s", 0.01, 60.0);
       if (grid_spacing > 0.0 && kTask != 2) {
         throw ConfigError(file, "controller.mic.grid_spacing_m",
                           "the grid is a square grid in the plane: only for a 2-D task (set 0, the path from -> to)");
@@ -619,7 +633,7 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
                     "max_force_N", "switch_blend_s", "damping_ratio", "gravity_compensation", "weight_support",
                     "weight_stiffness", "weight_damping", "weight_gain", "weight_decay", "weight_fade_m",
                     "weight_initial_N", "weight_max_N", "constraint_stiffness", "constraint_damping",
-                    "grid_spacing_m"});
+                    "grid_spacing_m", "lead_distance_m", "lead_time_s"});
       Params p;
       const std::string form = s.word_or("reference", "feedforward");
       if (form == "feedforward") {
@@ -655,6 +669,8 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
       p.constraint_stiffness = detail::read_number(s, "constraint_stiffness", p.constraint_stiffness);
       p.constraint_damping = detail::read_number(s, "constraint_damping", p.constraint_damping);
       p.grid_spacing = detail::read_number(s, "grid_spacing_m", p.grid_spacing);
+      p.lead_distance_m = detail::read_number(s, "lead_distance_m", p.lead_distance_m);
+      p.lead_time_s = detail::read_number(s, "lead_time_s", p.lead_time_s);
       p.validate(cfg.file);
       return p;
     }
@@ -688,13 +704,16 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
       return out;
     }
     const bool move = in.move.active && in.move.to.allFinite();
-    const Mode mode = !move ? Mode::kFree
+    const Mode mode = !move                                             ? Mode::kFree
+                      : in.move.moving_target                           ? Mode::kTrack
                       : in.move.constrained && in.move.from.allFinite() ? Mode::kConstrained
-                                                                         : Mode::kReach;
+                                                                        : Mode::kReach;
     // A new mode or target (or path): start the reference and the force blend.
-    if (mode != mode_ || (mode != Mode::kFree && in.move.to != target_) ||
+    // (A moving target moves every tick: only entering the mode starts anything.)
+    if (mode != mode_ || ((mode == Mode::kReach || mode == Mode::kConstrained) && in.move.to != target_) ||
         (mode == Mode::kConstrained && in.move.from != path_from_)) {
-      if (mode != Mode::kFree) target_ = in.move.to;
+      if (mode == Mode::kReach || mode == Mode::kConstrained) target_ = in.move.to;
+      if (mode == Mode::kTrack) track_primed_ = false;
       if (mode == Mode::kConstrained) path_from_ = in.move.from;
       if (mode == Mode::kReach) {
         const double t_m = std::isfinite(in.move.move_time_s) && in.move.move_time_s > 0.0 ? in.move.move_time_s
@@ -707,6 +726,7 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
       switch_pending_ = true;
     }
     const bool reaching = mode_ == Mode::kReach;
+    bool hold_tick = false;
     VecX force = VecX::Zero();
     out.x_ref = in.x_ref;
     if (reaching) {
@@ -714,20 +734,63 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
       // 002 eq. (17) first: the support of eq. (15) at t_k uses K_x(t_k), which holds this tick's lag.
       stiffness_ = mic::adapt_stiffness(stiffness_, (target_ - p).norm() - ref.distance, period_s(in),
                                         params_.stiffness);
-      mic::AxisDamping damping = params_.damping;
-      if (params_.damping_ratio > 0.0) {
-        const VecX axis = mic::direction_to<kTask>(p, target_, axis_);
-        const double m_axis = axis.dot(task_inertia(model_, in.joint.position) * axis);
-        const double critical = 2.0 * params_.damping_ratio * std::sqrt(std::max(0.0, stiffness_ * m_axis));
-        if (std::isfinite(critical)) damping.along = std::max(damping.along, critical);
-      }
       const mic::PositionSupport<kTask> s =
-          mic::position_support<kTask>(p, v, target_, ref, stiffness_, damping, axis_);
+          mic::position_support<kTask>(p, v, target_, ref, stiffness_, damping_behind(in.joint.position, p), axis_);
       if (s.finite) {
         axis_ = s.axis;
         force = s.force;
         out.x_ref = target_ - ref.distance * s.axis;  // the reference sphere toward the hand (002 Fig. 2)
         out.stiffness = stiffness_ * s.axis.cwiseProduct(s.axis);  // eq. (17)'s K_x, acting or not (002 Fig. 8)
+        if (s.behind) out.support_force = s.axial_force * s.axis;
+      } else {
+        out.fault_bits |= kFaultNaN;
+      }
+    } else if (mode_ == Mode::kTrack) {
+      // 002 Fig. 11: the target moves along the task's path; the reference sphere of radius
+      // d_r (the task's lead distance) travels with it, and eq. (12)-(17) act on the hand's
+      // distance and velocity relative to the target.
+      const double dt = period_s(in);
+      const bool primed = track_primed_;
+      // d_r: the task's (none, or not a distance: the last goal, or the law's own at the start),
+      // followed by the Hoff-Arbib generator of 002 eq. (14) over lead_time_s ("the movement of
+      // the reference posture is governed by the minimum jerk strategy"), so that neither a jump
+      // of the task's lead nor the curvature's jump at a via point of a C¹ path steps the force.
+      const bool task_lead = std::isfinite(in.move.lead_distance_m) && in.move.lead_distance_m >= 0.0;
+      const double wanted = task_lead ? in.move.lead_distance_m
+                            : primed  ? lead_gen_.goal()[0]
+                                      : params_.lead_distance_m;
+      if (!primed) {
+        lead_gen_ = HoffArbibGenerator<1>(dt);
+        lead_gen_.start(Vector1::Constant(wanted), Vector1::Constant(wanted), in.time_s, in.time_s);
+      } else if (std::fabs(wanted - lead_gen_.goal()[0]) > 1e-9) {
+        lead_gen_.set_goal(Vector1::Constant(wanted));
+        lead_gen_.set_end_time(in.time_s + params_.lead_time_s);
+      }
+      while (lead_gen_.time() + 0.5 * lead_gen_.period() <= in.time_s) lead_gen_.step();
+      const double lead = std::max(0.0, lead_gen_.state().position[0]);
+      VecX v_target = primed ? VecX((in.move.to - target_) / dt) : VecX::Zero();
+      if (v_target.norm() > kMaxTargetSpeed) {
+        // A target that jumps is a new target (the task moved it, it did not travel): blend.
+        v_target.setZero();
+        switch_pending_ = true;
+      }
+      const double lead_rate = primed ? lead_gen_.state().velocity[0] : 0.0;
+      target_ = in.move.to;
+      lead_ = lead;
+      track_primed_ = true;
+      // The first tick has no target velocity to difference yet: the force holds, and the
+      // switch's blend starts on the next tick, from a support that knows it.
+      if (!primed) hold_tick = true;
+      const mic::Reference ref{lead, -lead_rate};  // the approach speed of the reference distance (eq. 12's sign)
+      stiffness_ = mic::adapt_stiffness(stiffness_, (target_ - p).norm() - lead, dt, params_.stiffness);
+      const mic::PositionSupport<kTask> s =
+          mic::position_support<kTask>(p, VecX(v - v_target), target_, ref, stiffness_,
+                                       damping_behind(in.joint.position, p), axis_);
+      if (s.finite) {
+        axis_ = s.axis;
+        force = s.force;
+        out.x_ref = target_ - lead * s.axis;
+        out.stiffness = stiffness_ * s.axis.cwiseProduct(s.axis);
         if (s.behind) out.support_force = s.axial_force * s.axis;
       } else {
         out.fault_bits |= kFaultNaN;
@@ -767,12 +830,14 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
         out.support_force[kVertical] += weight_.force();
       }
     }
-    if (switch_pending_) {
+    if (hold_tick) {
+      force = last_force_;  // (switch_pending_ stays set: the blend starts next tick)
+    } else if (switch_pending_) {
       blend_offset_ = last_force_ - force;
       blend_start_s_ = in.time_s;
       switch_pending_ = false;
     }
-    if (params_.switch_blend_s > 0.0) {
+    if (params_.switch_blend_s > 0.0 && !hold_tick) {
       const double f = 1.0 - (in.time_s - blend_start_s_) / params_.switch_blend_s;
       if (f > 0.0) force += f * blend_offset_;
     }
@@ -803,10 +868,23 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
   const mic::DistanceReference& reference() const noexcept { return reference_; }
   bool reaching() const noexcept { return mode_ == Mode::kReach; }
   bool constrained() const noexcept { return mode_ == Mode::kConstrained; }
+  bool tracking() const noexcept { return mode_ == Mode::kTrack; }
   /// The arm-weight support of the last tick, 002 eq. (18) (zero unless Params::weight.enabled).
   const mic::WeightSupport& weight_support() const noexcept { return weight_; }
 
  private:
+  /// The axial damping behind the reference: at least 2ζ√(K_x m_ψ) along ψ_z (Params::damping_ratio).
+  mic::AxisDamping damping_behind(const Vector<kDof>& q, const VecX& p) const noexcept {
+    mic::AxisDamping damping = params_.damping;
+    if (params_.damping_ratio > 0.0) {
+      const VecX axis = mic::direction_to<kTask>(p, target_, axis_);
+      const double m_axis = axis.dot(task_inertia(model_, q) * axis);
+      const double critical = 2.0 * params_.damping_ratio * std::sqrt(std::max(0.0, stiffness_ * m_axis));
+      if (std::isfinite(critical)) damping.along = std::max(damping.along, critical);
+    }
+    return damping;
+  }
+
   /// The largest s in [0, 1] with |s·τ_F,i + g_i| ≤ τ_peak,i on every joint (0 when gravity alone exceeds one).
   double torque_scale(const Vector<kDof>& tau_force, const Vector<kDof>& tau_gravity) const noexcept {
     double s = 1.0;
@@ -828,7 +906,7 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
   Params params_;
   mic::DistanceReference reference_;
   double stiffness_ = 0.0;
-  enum class Mode : std::uint8_t { kFree, kReach, kConstrained };
+  enum class Mode : std::uint8_t { kFree, kReach, kConstrained, kTrack };
   Mode mode_ = Mode::kFree;
   bool switch_pending_ = false;
   VecX target_ = VecX::Zero();
@@ -838,6 +916,9 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
   VecX blend_offset_ = VecX::Zero();
   double blend_start_s_ = 0.0;
   double start_height_ = 0.0;
+  double lead_ = 0.0;          // the moving target's d_r on the last tick
+  HoffArbibGenerator<1> lead_gen_{};  // d_r toward the task's lead (002 eq. 14)
+  bool track_primed_ = false;  // a last tick's target and d_r to difference (kTrack)
   mic::WeightSupport weight_{};
 };
 
