@@ -826,8 +826,11 @@ TEST(MicConstraint, AGridHoldsTheHandOnItsNearestLineWithoutAStepWhereThatLineCh
   EXPECT_LT(worst, 0.01) << "N per 5 µm step";
 }
 
-TEST(MicConstraint, SwitchingReachToPathToFreeNeverStepsTheForce) {
-  Mic::Params p = no_gravity();
+/// The largest tick-to-tick change of the endpoint force over 3 s of a hand moving smoothly down
+/// from the centre, the move of tick k at time t set by set_move(k, t, move), then
+/// after(law, k, output) called (for checks).
+template <class SetMove, class After>
+double worst_step_on_a_smooth_hand(const Mic::Params& p, SetMove&& set_move, After&& after) {
   Mic law(manus(), p);
   auto in = at(kCentre, Vector2(0.05, -0.05), 0.0);
   law.reset(in);
@@ -837,17 +840,28 @@ TEST(MicConstraint, SwitchingReachToPathToFreeNeverStepsTheForce) {
     const double t = k * 0.001;
     in = at(kCentre + Vector2(0.02 * std::sin(t), -0.05 * t), Vector2(0.02 * std::cos(t), -0.05), t);
     in.period = Seconds(0.001);
-    in.move.active = k < 2500;
-    in.move.from = kCentre + Vector2(0.03, 0.0);  // a path 3 cm to the side of the hand
-    in.move.to = kTarget + Vector2(0.03, 0.0);
     in.move.move_time_s = 1.0;
-    in.move.constrained = k >= 1000;
+    set_move(k, t, in.move);
     const auto out = law.update(in);
-    EXPECT_EQ(law.constrained(), k >= 1000 && k < 2500) << k;
+    after(law, k, out);
     const Vector2 f = endpoint_force(manus(), in.joint.position, out.tau_joint);
     if (k > 0) worst = std::max(worst, (f - last).norm());
     last = f;
   }
+  return worst;
+}
+
+TEST(MicConstraint, SwitchingReachToPathToFreeNeverStepsTheForce) {
+  Mic::Params p = no_gravity();
+  const double worst = worst_step_on_a_smooth_hand(
+      p,
+      [](int k, double, MoveGuidance<2>& m) {
+        m.active = k < 2500;
+        m.from = kCentre + Vector2(0.03, 0.0);  // a path 3 cm to the side of the hand
+        m.to = kTarget + Vector2(0.03, 0.0);
+        m.constrained = k >= 1000;
+      },
+      [](const Mic& law, int k, const Mic::Output&) { EXPECT_EQ(law.constrained(), k >= 1000 && k < 2500) << k; });
   // the path's spring is 500 N/m × 3 cm = 15 N when the mode switches: spread over the 50 ms blend
   EXPECT_LT(worst, p.max_force_N * 0.001 / p.switch_blend_s + 0.2) << "N per tick";
   ControllerConfig grid3;
@@ -905,27 +919,19 @@ TEST(MicTrack, TheSphereTravelsWithTheTargetAndOnlyALagBeyondItIsSupported) {
 
 TEST(MicTrack, EnteringAndLeavingTheMovingTargetNeverStepsTheForce) {
   Mic::Params p = no_gravity();
-  Mic law(manus(), p);
-  auto in = at(kCentre, Vector2(0.05, -0.05), 0.0);
-  law.reset(in);
-  Vector2 last = Vector2::Zero();
-  double worst = 0.0;
-  for (int k = 0; k < 3000; ++k) {
-    const double t = k * 0.001;
-    in = at(kCentre + Vector2(0.02 * std::sin(t), -0.05 * t), Vector2(0.02 * std::cos(t), -0.05), t);
-    in.period = Seconds(0.001);
-    in.move.active = k < 2500;
-    in.move.from = kCentre;
-    in.move.move_time_s = 1.0;
-    in.move.moving_target = k >= 1000;
-    in.move.to = k >= 1000 ? Vector2(kTarget + Vector2(0.05 - 0.1 * t, 0.0)) : kTarget;
-    in.move.lead_distance_m = 0.01;
-    const auto out = law.update(in);
-    EXPECT_TRUE(out.tau_joint.allFinite());
-    const Vector2 f = endpoint_force(manus(), in.joint.position, out.tau_joint);
-    if (k > 0) worst = std::max(worst, (f - last).norm());
-    last = f;
-  }
+  const double worst = worst_step_on_a_smooth_hand(
+      p,
+      [](int k, double t, MoveGuidance<2>& m) {
+        m.active = k < 2500;
+        m.from = kCentre;
+        m.moving_target = k >= 1000;
+        m.to = k >= 1000 ? Vector2(kTarget + Vector2(0.05 - 0.1 * t, 0.0)) : kTarget;
+        m.lead_distance_m = 0.01;
+      },
+      [](const Mic& law, int k, const Mic::Output& out) {
+        EXPECT_TRUE(out.tau_joint.allFinite());
+        EXPECT_EQ(law.tracking(), k >= 1000 && k < 2500) << k;
+      });
   EXPECT_LT(worst, p.max_force_N * 0.001 / p.switch_blend_s + 0.2) << "N per tick";
   ControllerConfig cfg;
   cfg.set("mic", "lead_distance_m", "0.05");
