@@ -872,6 +872,19 @@ TEST(MicConstraint, SwitchingReachToPathToFreeNeverStepsTheForce) {
 
 // ---- the moving target (002 Fig. 11)
 
+/// A tick on MIT-MANUS with the hand at `hand` moving at v_hand, tracking a moving target at `target` with lead d_r.
+ControlInput<2, 2> tracking(const Vector2& hand, const Vector2& v_hand, const Vector2& target, double t, double lead,
+                            bool active = true) {
+  auto in = at(hand, v_hand, t);
+  in.period = Seconds(0.001);
+  in.move.active = active;
+  in.move.from = kCentre;
+  in.move.to = target;
+  in.move.moving_target = true;
+  in.move.lead_distance_m = lead;
+  return in;
+}
+
 // A target moving at constant velocity: a hand travelling with it inside the
 // sphere of radius d_r feels nothing (the relative velocity is zero, the hand
 // is ahead of the reference); a hand that falls behind by more than d_r is
@@ -882,14 +895,7 @@ TEST(MicTrack, TheSphereTravelsWithTheTargetAndOnlyALagBeyondItIsSupported) {
   const double lead = 0.03;
   auto input = [&](double t, const Vector2& offset, const Vector2& v_hand) {
     const Vector2 target = kCentre + Vector2(-0.1, -0.05) + v_t * t;
-    auto in = at(target + offset, v_hand, t);
-    in.period = Seconds(0.001);
-    in.move.active = true;
-    in.move.from = kCentre;
-    in.move.to = target;
-    in.move.moving_target = true;
-    in.move.lead_distance_m = lead;
-    return in;
+    return tracking(target + offset, v_hand, target, t, lead);
   };
   auto in = input(0.0, Vector2(-0.02, 0.0), v_t);
   law.reset(in);
@@ -944,16 +950,9 @@ TEST(MicTrack, EnteringAndLeavingTheMovingTargetNeverStepsTheForce) {
 // close in, so it pushes harder than a steady lead of the same size; a tick without a lead holds
 // the last one; a jump of the task's lead is followed smoothly (eq. 14's generator over lead_time_s).
 TEST(MicTrack, AShrinkingLeadPushesHarderAMissingOneHoldsAndAJumpIsRateLimited) {
+  const Vector2 target = kCentre + Vector2(-0.1, -0.05);
   auto input = [&](double t, double lead) {
-    const Vector2 target = kCentre + Vector2(-0.1, -0.05);
-    auto in = at(target + Vector2(-0.05, 0.0), Vector2::Zero(), t);
-    in.period = Seconds(0.001);
-    in.move.active = true;
-    in.move.from = kCentre;
-    in.move.to = target;
-    in.move.moving_target = true;
-    in.move.lead_distance_m = lead;
-    return in;
+    return tracking(target + Vector2(-0.05, 0.0), Vector2::Zero(), target, t, lead);
   };
   auto axial = [&](Mic& law, const ControlInput<2, 2>& in) {
     return endpoint_force(manus(), in.joint.position, law.update(in).tau_joint).x();
@@ -1001,14 +1000,7 @@ TEST(MicTrack, ReenteringWithinABlendDoesNotDoubleTheForce) {
   Mic law(manus(), no_gravity());
   const Vector2 target = kCentre + Vector2(-0.1, -0.05);
   auto input = [&](int k, bool active) {
-    auto in = at(target + Vector2(-0.05, 0.0), Vector2::Zero(), 0.001 * k);
-    in.period = Seconds(0.001);
-    in.move.active = active;
-    in.move.from = kCentre;
-    in.move.to = target;
-    in.move.moving_target = true;
-    in.move.lead_distance_m = 0.01;
-    return in;
+    return tracking(target + Vector2(-0.05, 0.0), Vector2::Zero(), target, 0.001 * k, 0.01, active);
   };
   Mic control(manus(), no_gravity());  // the same without the gap
   law.reset(input(0, true));

@@ -60,15 +60,14 @@ const std::vector<double> kFrequencies{0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0};
 struct Structure {
   double mass = 1.0, damping = 10.0;     // ʲY_c = 1/(m_c s + b_c)
   double kp = 100.0, ki = 1000.0;        // ʲD = k_p + k_i/s
-  double inertia = 0.0;                  // μ: Ẑ_r's share of the model's inertia
-  Structure scaled_admittance(double f) const { return {mass / f, damping / f, kp, ki, inertia}; }
-  Structure scaled_gains(double f) const { return {mass, damping, kp * f, ki * f, inertia}; }
+  Structure scaled_admittance(double f) const { return {mass / f, damping / f, kp, ki}; }
+  Structure scaled_gains(double f) const { return {mass, damping, kp * f, ki * f}; }
 };
 
 /// The plant's and the model's impedance along x, for eq. (30).
 struct Robot {
   double plant_mass = 0.0, plant_viscous = 0.0, plant_coulomb = 0.0;
-  double model_mass = 0.0, model_viscous = 0.0, model_coulomb = 0.0;
+  double model_viscous = 0.0, model_coulomb = 0.0;
 };
 
 Robot robot_terms(const ARig& rig) {
@@ -78,7 +77,6 @@ Robot robot_terms(const ARig& rig) {
   r.plant_mass = pp.mass_scale * rig.model.effective_mass()[0];
   r.plant_viscous = pp.friction_scale * fr.viscous + pp.extra_viscous[0];
   r.plant_coulomb = pp.friction_scale * fr.coulomb + pp.extra_coulomb[0];
-  r.model_mass = rig.model.effective_mass()[0];
   r.model_viscous = fr.viscous;
   r.model_coulomb = fr.coulomb;
   return r;
@@ -92,7 +90,7 @@ cplx eq30(const Structure& s, const Robot& r, double w, double v) {
   const cplx jw(0.0, w);
   const double df = 4.0 / (std::numbers::pi * v);
   const cplx zr = r.plant_mass * jw + r.plant_viscous + df * r.plant_coulomb;
-  const cplx zr_hat = s.inertia * r.model_mass * jw + r.model_viscous + df * r.model_coulomb;
+  const cplx zr_hat = r.model_viscous + df * r.model_coulomb;  // Ẑ_r: friction only (inertia_compensation 0)
   const cplx d = s.kp + s.ki / jw;
   const cplx y = y_c(s, w);
   return (zr - zr_hat + d * (y * z_e(w) + 1.0)) / (d * y + 1.0);
@@ -137,7 +135,7 @@ Point measure(ARig& rig, const Structure& s, double f_hz, Sweep& sweep) {
              {"admittance.damping", list2(s.damping)},
              {"admittance.velocity_gain", list2(s.kp)},
              {"admittance.position_gain", list2(s.ki)},
-             {"admittance.inertia_compensation", config::number_text(s.inertia)}};
+             {"admittance.inertia_compensation", "0"}};
   run.environment = std::make_unique<MultiSineHand<2>>(centre, std::vector{c}, kHandK, kHandB, ramp_s);
   run.seconds = t_end + 0.01;
   cplx fsum = 0.0, vsum = 0.0;
@@ -231,16 +229,14 @@ Result run_admittance_zcl(const Options& o) {
 
   // 1. Eq. (30) at the shipped structure.
   const Sweep s0 = sweep(rig, base);
-  double worst30 = 0.0;
-  std::vector<double> mag, mag30, err30;
+  const double worst30 = worst_eq30(s0, base, rob);
+  std::vector<double> mag, mag30;
   for (const auto& p : s0.points) {
     const double w = 2.0 * std::numbers::pi * p.f_hz;
     const cplx z30 = eq30(base, rob, w, p.v_amp);
     const double e = std::abs(p.z - z30) / std::abs(z30);
-    if (p.f_hz <= kBandMax_hz) worst30 = std::max(worst30, std::isfinite(e) ? e : 1e9);
     mag.push_back(std::abs(p.z));
     mag30.push_back(std::abs(z30));
-    err30.push_back(e);
     r.notes.push_back(fmt("%.2f Hz: |Z_cl| measured %.2f N·s/m, ", p.f_hz, std::abs(p.z)) +
                       fmt("eq. (30) %.2f (phase %.1f° / ", std::abs(z30), std::arg(p.z) * 180 / std::numbers::pi) +
                       fmt("%.1f°), relative error %.3f", std::arg(z30) * 180 / std::numbers::pi, e));
