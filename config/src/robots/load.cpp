@@ -19,7 +19,7 @@ using detail::Urdf;
 using config::YamlSection;
 namespace fs = std::filesystem;
 
-constexpr const char* kTypes[] = {"five_bar", "screw_module", "cartesian_belt", "manus_vertical"};
+constexpr const char* kTypes[] = {"five_bar", "screw_module", "cartesian_belt", "manus_vertical", "rigid_handle"};
 constexpr double kBig = 1e9;  // "no limit" in ActuatorLimits
 
 std::string fmt(double v) {
@@ -552,6 +552,56 @@ CartesianBelt load_cartesian_belt(const fs::path& yaml_file) {
   return m;
 }
 
+RigidHandle load_rigid_handle(const fs::path& yaml_file) {
+  const RobotFile r = open_robot(yaml_file, "rigid_handle");
+  r.robot.allow_only({"name", "type", "urdf", "rigid_handle"});
+  const Urdf u = Urdf::load(resolve(r, "urdf"));
+  const YamlSection h = r.robot.section("rigid_handle");
+  h.allow_only({"joint", "gravity_world", "linear_viscous", "angular_viscous", "peak_force_N", "peak_torque_Nm",
+                "max_speed", "max_angular_speed", "singular_sigma_min"});
+  const urdf::Joint& j = u.joint(h.word("joint"), h, "joint");
+  if (j.type != urdf::Joint::FLOATING) {
+    u.fail(Urdf::joint_element(j),
+           std::string("is ") + Urdf::type_name(j.type) + ", expected floating (a free rigid body, 6 DOF)");
+  }
+  const urdf::Link& body = u.link(j.child_link_name, h, "joint");
+  std::vector<std::string> moving;
+  const Inertia in = u.rigid_inertia(body, &moving);
+  if (!moving.empty()) u.fail("joint '" + moving.front() + "'", "moves relative to the handle '" + body.name + "'");
+  if (!(in.mass > 0.0)) u.fail(Urdf::link_element(body) + " <inertial>", "expected a mass > 0");
+  // The model's coordinates are the centre of mass and the body's principal axes.
+  if (in.com.norm() > 1e-9) {
+    u.fail(Urdf::link_element(body) + " <inertial> <origin>",
+           "expected xyz=\"0 0 0\": the handle is held at its centre of mass (the model's p)");
+  }
+  const Eigen::Matrix3d ic = in.inertia_com;
+  if (std::abs(ic(0, 1)) + std::abs(ic(0, 2)) + std::abs(ic(1, 2)) > 1e-12 * ic.trace()) {
+    u.fail(Urdf::link_element(body) + " <inertia>",
+           "expected ixy = ixz = iyz = 0: the link frame is the body's principal axes");
+  }
+  RigidHandle m;
+  m.mass = in.mass;
+  m.inertia = ic.diagonal();
+  for (int i = 0; i < 3; ++i) {
+    if (!(m.inertia[i] > 0.0)) u.fail(Urdf::link_element(body) + " <inertia>", "expected ixx, iyy, izz > 0");
+  }
+  m.gravity_world = config::to_vector<3>(h.numbers_or("gravity_world", {0.0, 0.0, -9.81}, -100.0, 100.0));
+  m.linear_viscous = h.number_or("linear_viscous", 0.0, 0.0, 1e4);
+  m.angular_viscous = h.number_or("angular_viscous", 0.0, 0.0, 1e3);
+  m.singular_sigma_min = h.number_or("singular_sigma_min", 0.1, 1e-6, 0.9);
+  const double force = h.number("peak_force_N", 1e-6, 1e5);
+  const double torque = h.number("peak_torque_Nm", 1e-6, 1e4);
+  const double speed = h.number_or("max_speed", 2.0, 1e-6, 100.0);
+  const double turn = h.number_or("max_angular_speed", 10.0, 1e-6, 1000.0);
+  for (int i = 0; i < 3; ++i) {
+    m.limits.tau_continuous[i] = m.limits.tau_peak[i] = force;
+    m.limits.tau_continuous[i + 3] = m.limits.tau_peak[i + 3] = torque;
+    m.limits.qd_max[i] = speed;
+    m.limits.qd_max[i + 3] = turn;
+  }
+  return m;
+}
+
 ManusVertical load_manus_vertical(const fs::path& yaml_file) {
   const RobotFile r = open_robot(yaml_file, "manus_vertical");
   r.robot.allow_only({"name", "type", "planar", "vertical", "carried_mass"});
@@ -581,6 +631,11 @@ AnyRobot load_robot(const fs::path& yaml_file) {
   if (r.type == "five_bar") return load_five_bar(yaml_file);
   if (r.type == "screw_module") return load_screw_module(yaml_file);
   if (r.type == "cartesian_belt") return load_cartesian_belt(yaml_file);
+  if (r.type == "rigid_handle") {
+    r.robot.fail("type", "rigid_handle is the 6-D test body of the full-pose experiments (backdrive-experiments run "
+                         "mic-pose; docs/robots/rigid_handle.md), not a robot the tools drive; load it with "
+                         "load_model<RigidHandle>");
+  }
   return load_manus_vertical(yaml_file);
 }
 

@@ -22,6 +22,7 @@
 #include "backdrive/robots/cartesian_belt.hpp"
 #include "backdrive/robots/five_bar.hpp"
 #include "backdrive/robots/manus_vertical.hpp"
+#include "backdrive/robots/rigid_handle.hpp"
 #include "backdrive/robots/screw_module.hpp"
 
 #include <filesystem>
@@ -48,6 +49,8 @@ FiveBar load_five_bar(const std::filesystem::path& yaml_file);
 ScrewModule load_screw_module(const std::filesystem::path& yaml_file);
 CartesianBelt load_cartesian_belt(const std::filesystem::path& yaml_file);
 ManusVertical load_manus_vertical(const std::filesystem::path& yaml_file);
+/// The 6-D test body (robot.type rigid_handle): typed loading only; load_robot refuses it (not in AnyRobot).
+RigidHandle load_rigid_handle(const std::filesystem::path& yaml_file);
 
 using AnyRobot = std::variant<FiveBar, ScrewModule, CartesianBelt, ManusVertical>;
 
@@ -73,6 +76,10 @@ inline CartesianBelt load_model<CartesianBelt>(const std::filesystem::path& f) {
 template <>
 inline ManusVertical load_model<ManusVertical>(const std::filesystem::path& f) {
   return load_manus_vertical(f);
+}
+template <>
+inline RigidHandle load_model<RigidHandle>(const std::filesystem::path& f) {
+  return load_rigid_handle(f);
 }
 
 /// Resolve `--robot NAME` to NAME.yaml: a path with a '/' or ending in .yaml is

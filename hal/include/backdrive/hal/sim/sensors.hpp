@@ -45,16 +45,19 @@ Vector<Dof> quantize(const Vector<Dof>& q, const Vector<Dof>& quantum) noexcept 
 }
 
 /// Rotation sensor -> world for a sensor turned by `yaw_rad` about the world
-/// z axis (TaskDim 2 and 3); identity for TaskDim 1.
+/// z axis (TaskDim 2 and 3; 6: force and torque alike); identity for TaskDim 1.
 template <int TaskDim>
 Matrix<TaskDim> yaw_rotation(double yaw_rad) noexcept {
   Matrix<TaskDim> r = Matrix<TaskDim>::Identity();
   if constexpr (TaskDim >= 2) {
     const double c = std::cos(yaw_rad), s = std::sin(yaw_rad);
-    r(0, 0) = c;
-    r(0, 1) = -s;
-    r(1, 0) = s;
-    r(1, 1) = c;
+    for (int k = 0; k < (TaskDim == 6 ? 6 : 3); k += 3) {
+      if (k + 1 >= TaskDim) break;
+      r(k, k) = c;
+      r(k, k + 1) = -s;
+      r(k + 1, k) = s;
+      r(k + 1, k + 1) = c;
+    }
   } else {
     (void)yaw_rad;
   }
