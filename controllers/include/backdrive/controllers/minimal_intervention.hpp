@@ -61,6 +61,7 @@
 #include "backdrive/controllers/law_support.hpp"
 #include "backdrive/faults.hpp"
 #include "backdrive/robots/model.hpp"
+#include "backdrive/robots/rigid_handle.hpp"
 #include "backdrive/trajectory/min_jerk.hpp"
 #include "backdrive/types.hpp"
 
@@ -457,6 +458,29 @@ struct OrientationSupport {
 /// Angles below this have no axis of their own (002 eq. 8 is 0/0).
 inline constexpr double kMinDirectionAngle = 1e-9;
 
+/// The rotation that takes the hand's orientation to the target's, R_e = R_t R_hᵀ
+/// (002 eq. 6), as its angle ϑ ∈ [0, π] and unit axis (eq. 7-8), through the unit
+/// quaternion of R_e (well conditioned at ϑ = π, where eq. 8's 1/(2 sin ϑ) is
+/// not). `has_axis` is false below kMinDirectionAngle (the axis is then noise).
+struct RelativeRotation {
+  double angle = 0.0;
+  Vector3 axis = Vector3::UnitZ();
+  bool has_axis = false;
+  bool half_turn = false;  // ϑ = π to rounding: the axis's sign is arbitrary
+};
+inline RelativeRotation relative_rotation(const Matrix3& r_hand, const Matrix3& r_target) noexcept {
+  RelativeRotation e;
+  Eigen::Quaterniond q(Matrix3(r_target * r_hand.transpose()));  // 002 eq. (6)
+  q.normalize();
+  if (q.w() < 0.0) q.coeffs() = -q.coeffs();  // the shorter way round: ϑ ≤ π
+  const double sin_half = q.vec().norm();
+  e.angle = 2.0 * std::atan2(sin_half, q.w());
+  e.has_axis = e.angle > kMinDirectionAngle && sin_half > 0.0;
+  if (e.has_axis) e.axis = q.vec() / sin_half;
+  e.half_turn = std::fabs(q.w()) < 1e-12;
+  return e;
+}
+
 inline OrientationSupport orientation_support(const Matrix3& r_hand, const Vector3& w_hand, const Matrix3& r_target,
                                               const Vector3& p_hand, const Vector3& p_target, const Reference& ref,
                                               double stiffness, const AxisDamping& b,
@@ -468,19 +492,14 @@ inline OrientationSupport orientation_support(const Matrix3& r_hand, const Vecto
     s.finite = false;
     return s;
   }
-  const Matrix3 r_e = r_target * r_hand.transpose();  // 002 eq. (6)
-  // 002 eq. (7)-(8) through the unit quaternion of R_e (the rotation that takes
-  // the hand's orientation to the target's, about φ_z by ϑ_h ∈ [0, π]).
-  Eigen::Quaterniond q(r_e);
-  q.normalize();
-  if (q.w() < 0.0) q.coeffs() = -q.coeffs();  // the shorter way round: ϑ ≤ π
-  const double sin_half = q.vec().norm();
-  s.angle = 2.0 * std::atan2(sin_half, q.w());
-  if (s.angle > kMinDirectionAngle && sin_half > 0.0) {
-    s.axis = q.vec() / sin_half;
+  // 002 eq. (6)-(8): R_e = R_t R_hᵀ, a turn about φ_z by ϑ_h ∈ [0, π].
+  const RelativeRotation e = relative_rotation(r_hand, r_target);
+  s.angle = e.angle;
+  if (e.has_axis) {
+    s.axis = e.axis;
     // At ϑ = π the turn about −φ_z is the same turn, and q.w's sign is noise: keep the
     // axis the previous tick used (the fallback) so the torque does not flip.
-    if (std::fabs(q.w()) < 1e-12 && fallback_axis.allFinite() && s.axis.dot(fallback_axis) < 0.0) s.axis = -s.axis;
+    if (e.half_turn && fallback_axis.allFinite() && s.axis.dot(fallback_axis) < 0.0) s.axis = -s.axis;
   } else {
     const double n = fallback_axis.allFinite() ? fallback_axis.norm() : 0.0;
     s.axis = n > 0.0 ? Vector3(fallback_axis / n) : Vector3::UnitZ();
@@ -563,13 +582,21 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
   using typename Base::Input;
   using typename Base::Output;
   using VecX = Vector<kTask>;
+  /// A full-pose task (6-D: x = [p; r], p the position, r the rotation vector of
+  /// the orientation; the task velocity the twist [v; ω], the force the wrench
+  /// [F; τ]): position and orientation each have their distance, reference and
+  /// support (002 eq. 2-12, 15-16, Υ = diag(Ψ, Φ) eq. 11).
+  static constexpr bool kPose = kTask == 6;
+  static_assert(kTask <= 3 || kPose, "mic's task is a 1-, 2- or 3-D position or a 6-D pose");
+  static constexpr int kPos = kPose ? 3 : kTask;  // the position coordinates: x's first kPos
+  using VecP = Vector<kPos>;
 
   static constexpr double kMaxStiffness = 1e5;  // N/m: the Params range
   static constexpr double kMaxDamping = 1e4;    // N·s/m
   /// A moving target faster than this between two ticks jumped (002 Fig. 11's target travels) [m/s].
   static constexpr double kMaxTargetSpeed = 5.0;
   /// The task axis that points up (world z): the last of a 3-D or 1-D (vertical) task; none in a planar one.
-  static constexpr int kVertical = kTask == 2 ? -1 : kTask - 1;
+  static constexpr int kVertical = kTask == 2 ? -1 : (kPose ? 2 : kTask - 1);
 
   struct Params {
     mic::ReferenceForm reference = mic::ReferenceForm::kFeedForward;
@@ -589,6 +616,12 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
     double grid_spacing = 0.0;             // > 0: constrained to a square grid of this spacing (2-D) [m]
     double lead_distance_m = 0.02;         // a moving target's d_r when the task gives none (002 Fig. 11) [m]
     double lead_time_s = 0.3;              // d_r follows a change of the task's lead over this (eq. 14) [s]
+    // The orientation channel of a 6-D (pose) task: eq. (15)'s damping about φ_z and
+    // across it [N·m·s/rad; fade in rad], eq. (17)'s stiffness [N·m/rad; ε in rad],
+    // the bound of |τ| [N·m]. Ignored (and refused in a robot file) for a position task.
+    mic::AxisDamping orientation_damping{0.1, 0.1, 0.02, 0.0};
+    mic::AdaptiveStiffnessParams orientation_stiffness{1.0, 50.0, 0.5, 0.02, 10.0};
+    double max_torque_Nm = 3.0;
 
     void validate(const std::string& file = kParamsInCode) const {
       detail::check_range(damping.along, file, "controller.mic.damping_along", 0.0, kMaxDamping);
@@ -616,6 +649,20 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
       detail::check_range(grid_spacing, file, "controller.mic.grid_spacing_m", 0.0, 10.0);
       detail::check_range(lead_distance_m, file, "controller.mic.lead_distance_m", 0.0, 10.0);
       detail::check_range(lead_time_s, file, "controller.mic.lead_time_s", 0.01, 60.0);
+      detail::check_range(orientation_damping.along, file, "controller.mic.orientation_damping_along", 0.0, kMaxDamping);
+      detail::check_range(orientation_damping.across, file, "controller.mic.orientation_damping_across", 0.0,
+                          kMaxDamping);
+      detail::check_range(orientation_damping.fade, file, "controller.mic.orientation_damping_fade_rad", 0.0, 3.2);
+      detail::check_range(orientation_damping.ahead, file, "controller.mic.orientation_damping_ahead", 0.0, kMaxDamping);
+      detail::check_range(orientation_stiffness.max, file, "controller.mic.orientation_stiffness_max", 0.0,
+                          kMaxStiffness);
+      detail::check_range(orientation_stiffness.initial, file, "controller.mic.orientation_stiffness_initial", 0.0,
+                          orientation_stiffness.max);
+      detail::check_range(orientation_stiffness.gain, file, "controller.mic.orientation_stiffness_gain", 0.0, 1e9);
+      detail::check_range(orientation_stiffness.decay, file, "controller.mic.orientation_stiffness_decay", 0.0, 1e3);
+      detail::check_range(orientation_stiffness.epsilon, file, "controller.mic.orientation_stiffness_epsilon_rad", 0.0,
+                          3.2);
+      detail::check_range(max_torque_Nm, file, "controller.mic.max_torque_Nm", 0.0, 1e3);
       if (grid_spacing > 0.0 && kTask != 2) {
         throw ConfigError(file, "controller.mic.grid_spacing_m",
                           "the grid is a square grid in the plane: only for a 2-D task (set 0, the path from -> to)");
@@ -633,7 +680,22 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
                     "max_force_N", "switch_blend_s", "damping_ratio", "gravity_compensation", "weight_support",
                     "weight_stiffness", "weight_damping", "weight_gain", "weight_decay", "weight_fade_m",
                     "weight_initial_N", "weight_max_N", "constraint_stiffness", "constraint_damping",
-                    "grid_spacing_m", "lead_distance_m", "lead_time_s"});
+                    "grid_spacing_m", "lead_distance_m", "lead_time_s", "orientation_damping_along",
+                    "orientation_damping_across", "orientation_damping_fade_rad", "orientation_damping_ahead",
+                    "orientation_stiffness_initial", "orientation_stiffness_gain", "orientation_stiffness_decay",
+                    "orientation_stiffness_epsilon_rad", "orientation_stiffness_max", "max_torque_Nm"});
+      if constexpr (!kPose) {
+        for (const char* key : {"orientation_damping_along", "orientation_damping_across", "orientation_damping_fade_rad",
+                                "orientation_damping_ahead", "orientation_stiffness_initial",
+                                "orientation_stiffness_gain", "orientation_stiffness_decay",
+                                "orientation_stiffness_epsilon_rad", "orientation_stiffness_max", "max_torque_Nm"}) {
+          if (s.has(key)) {
+            throw ConfigError(cfg.file, s.element(key),
+                              "the orientation channel is for a full-pose (6-D) task; this robot's task is " +
+                                  std::to_string(kTask) + "-D position");
+          }
+        }
+      }
       Params p;
       const std::string form = s.word_or("reference", "feedforward");
       if (form == "feedforward") {
@@ -671,15 +733,30 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
       p.grid_spacing = detail::read_number(s, "grid_spacing_m", p.grid_spacing);
       p.lead_distance_m = detail::read_number(s, "lead_distance_m", p.lead_distance_m);
       p.lead_time_s = detail::read_number(s, "lead_time_s", p.lead_time_s);
+      p.orientation_damping.along = detail::read_number(s, "orientation_damping_along", p.orientation_damping.along);
+      p.orientation_damping.across = detail::read_number(s, "orientation_damping_across", p.orientation_damping.across);
+      p.orientation_damping.fade = detail::read_number(s, "orientation_damping_fade_rad", p.orientation_damping.fade);
+      p.orientation_damping.ahead = detail::read_number(s, "orientation_damping_ahead", p.orientation_damping.ahead);
+      p.orientation_stiffness.initial =
+          detail::read_number(s, "orientation_stiffness_initial", p.orientation_stiffness.initial);
+      p.orientation_stiffness.gain = detail::read_number(s, "orientation_stiffness_gain", p.orientation_stiffness.gain);
+      p.orientation_stiffness.decay =
+          detail::read_number(s, "orientation_stiffness_decay", p.orientation_stiffness.decay);
+      p.orientation_stiffness.epsilon =
+          detail::read_number(s, "orientation_stiffness_epsilon_rad", p.orientation_stiffness.epsilon);
+      p.orientation_stiffness.max = detail::read_number(s, "orientation_stiffness_max", p.orientation_stiffness.max);
+      p.max_torque_Nm = detail::read_number(s, "max_torque_Nm", p.max_torque_Nm);
       p.validate(cfg.file);
       return p;
     }
   };
 
   MinimalIntervention(const M& model, const Params& params)
-      : model_(model), params_(params), reference_(params.reference, 0.001) {
+      : model_(model), params_(params), reference_(params.reference, 0.001),
+        orientation_reference_(params.reference, 0.001) {
     params_.validate();
     stiffness_ = params_.stiffness.initial;
+    orientation_stiffness_ = params_.orientation_stiffness.initial;
   }
 
   void reset(const Input& first) noexcept override {
@@ -688,16 +765,21 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
     last_force_.setZero();
     blend_offset_.setZero();
     blend_start_s_ = first.time_s;
-    axis_ = VecX::Unit(kTask - 1);
+    axis_ = VecP::Unit(kPos - 1);
     reference_ = mic::DistanceReference(params_.reference, period_s(first));
+    orientation_stiffness_ = params_.orientation_stiffness.initial;
+    orientation_axis_ = Vector3::UnitZ();
+    orientation_reference_ = mic::DistanceReference(params_.reference, period_s(first));
     weight_ = mic::WeightSupport{params_.weight.initial, 0.0};
   }
 
   Output update(const Input& in) noexcept override {
     Output out;
-    const VecX& p = in.task.position;
-    const VecX& v = in.task.velocity;
-    if (!p.allFinite() || !v.allFinite() || !in.joint.position.allFinite()) {
+    const VecX& x = in.task.position;
+    const VecX& xd = in.task.velocity;
+    const VecP p = x.template head<kPos>();   // the position (all of x for a position task)
+    const VecP v = xd.template head<kPos>();
+    if (!x.allFinite() || !xd.allFinite() || !in.joint.position.allFinite()) {
       // A non-finite estimate: no force, and the mode, reference and K_x stay as they were
       // (the safety stage stops the robot on the sensor's fault).
       out.fault_bits |= kFaultNaN;
@@ -719,7 +801,13 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
         const double t_m = std::isfinite(in.move.move_time_s) && in.move.move_time_s > 0.0 ? in.move.move_time_s
                                                                                            : params_.move_time_s;
         reference_ = mic::DistanceReference(params_.reference, period_s(in));
-        reference_.start((target_ - p).norm(), in.time_s, in.time_s + t_m);
+        reference_.start((target_position() - p).norm(), in.time_s, in.time_s + t_m);
+        if constexpr (kPose) {
+          // ϑ_h(t₀): the orientation's reference runs over the same t_m (002 eq. 13/14 for ϑ)
+          orientation_reference_ = mic::DistanceReference(params_.reference, period_s(in));
+          orientation_reference_.start(mic::relative_rotation(rotation_of(x), rotation_of(target_)).angle, in.time_s,
+                                       in.time_s + t_m);
+        }
         if constexpr (kVertical >= 0) start_height_ = p[kVertical];  // p_hz(t₀) of 002 eq. (19)
       }
       mode_ = mode;
@@ -727,23 +815,46 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
     }
     const bool reaching = mode_ == Mode::kReach;
     bool hold_tick = false;
-    VecX force = VecX::Zero();
+    VecX force = VecX::Zero();  // the wrench for a pose task: [F; τ]
     out.x_ref = in.x_ref;
+    const VecP target_p = target_position();
     if (reaching) {
       const mic::Reference& ref = reference_.advance(in.time_s);
       // 002 eq. (17) first: the support of eq. (15) at t_k uses K_x(t_k), which holds this tick's lag.
-      stiffness_ = mic::adapt_stiffness(stiffness_, (target_ - p).norm() - ref.distance, period_s(in),
+      stiffness_ = mic::adapt_stiffness(stiffness_, (target_p - p).norm() - ref.distance, period_s(in),
                                         params_.stiffness);
-      const mic::PositionSupport<kTask> s =
-          mic::position_support<kTask>(p, v, target_, ref, stiffness_, damping_behind(in.joint.position, p), axis_);
+      const mic::PositionSupport<kPos> s =
+          mic::position_support<kPos>(p, v, target_p, ref, stiffness_, damping_behind(in.joint.position, p), axis_);
       if (s.finite) {
         axis_ = s.axis;
-        force = s.force;
-        out.x_ref = target_ - ref.distance * s.axis;  // the reference sphere toward the hand (002 Fig. 2)
-        out.stiffness = stiffness_ * s.axis.cwiseProduct(s.axis);  // eq. (17)'s K_x, acting or not (002 Fig. 8)
-        if (s.behind) out.support_force = s.axial_force * s.axis;
+        force.template head<kPos>() = s.force;
+        out.x_ref.template head<kPos>() = target_p - ref.distance * s.axis;  // the reference sphere (002 Fig. 2)
+        out.stiffness.template head<kPos>() = stiffness_ * s.axis.cwiseProduct(s.axis);  // eq. (17)'s K_x (Fig. 8)
+        if (s.behind) out.support_force.template head<kPos>() = s.axial_force * s.axis;
       } else {
         out.fault_bits |= kFaultNaN;
+      }
+      if constexpr (kPose) {
+        // The orientation channel, 002 eq. (6)-(12), (15)-(17) for ϑ_h about φ_z.
+        const mic::Reference& oref = orientation_reference_.advance(in.time_s);
+        const Matrix3 r_hand = rotation_of(x), r_target = rotation_of(target_);
+        const mic::RelativeRotation e = mic::relative_rotation(r_hand, r_target);
+        orientation_stiffness_ = mic::adapt_stiffness(orientation_stiffness_, e.angle - oref.distance, period_s(in),
+                                                      params_.orientation_stiffness);
+        const mic::OrientationSupport o = mic::orientation_support(
+            r_hand, xd.template tail<3>(), r_target, p, target_p, oref, orientation_stiffness_,
+            orientation_damping_behind(in.joint.position, e.has_axis ? e.axis : orientation_axis_), orientation_axis_);
+        if (o.finite) {
+          orientation_axis_ = o.axis;
+          force.template tail<3>() = o.torque;
+          // the reference orientation: the target's turned back by ϑ_r about φ_z (R_e(ϑ_r)ᵀ R_t)
+          out.x_ref.template tail<3>() =
+              robots::rigid_handle::rotation_vector(Matrix3(Eigen::AngleAxisd(-oref.distance, o.axis) * r_target));
+          out.stiffness.template tail<3>() = orientation_stiffness_ * o.axis.cwiseProduct(o.axis);
+          if (o.behind) out.support_force.template tail<3>() = o.axial_torque * o.axis;
+        } else {
+          out.fault_bits |= kFaultNaN;
+        }
       }
     } else if (mode_ == Mode::kTrack) {
       // 002 Fig. 11: the target moves along the task's path; the reference sphere of radius
@@ -768,7 +879,7 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
       }
       while (lead_gen_.time() + 0.5 * lead_gen_.period() <= in.time_s) lead_gen_.step();
       const double lead = std::max(0.0, lead_gen_.state().position[0]);
-      VecX v_target = primed ? VecX((in.move.to - target_) / dt) : VecX::Zero();
+      VecP v_target = primed ? VecP((in.move.to.template head<kPos>() - target_p) / dt) : VecP::Zero();
       if (v_target.norm() > kMaxTargetSpeed) {
         // A target that jumps is a new target (the task moved it, it did not travel): blend.
         v_target.setZero();
@@ -776,46 +887,51 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
       }
       const double lead_rate = primed ? lead_gen_.state().velocity[0] : 0.0;
       target_ = in.move.to;
+      const VecP tp = target_position();
       lead_ = lead;
       track_primed_ = true;
       // The first tick has no target velocity to difference yet: the force holds, and the
       // switch's blend starts on the next tick, from a support that knows it.
       if (!primed) hold_tick = true;
       const mic::Reference ref{lead, -lead_rate};  // the approach speed of the reference distance (eq. 12's sign)
-      stiffness_ = mic::adapt_stiffness(stiffness_, (target_ - p).norm() - lead, dt, params_.stiffness);
-      const mic::PositionSupport<kTask> s =
-          mic::position_support<kTask>(p, VecX(v - v_target), target_, ref, stiffness_,
-                                       damping_behind(in.joint.position, p), axis_);
+      stiffness_ = mic::adapt_stiffness(stiffness_, (tp - p).norm() - lead, dt, params_.stiffness);
+      const mic::PositionSupport<kPos> s =
+          mic::position_support<kPos>(p, VecP(v - v_target), tp, ref, stiffness_,
+                                      damping_behind(in.joint.position, p), axis_);
       if (s.finite) {
         axis_ = s.axis;
-        force = s.force;
-        out.x_ref = target_ - lead * s.axis;
-        out.stiffness = stiffness_ * s.axis.cwiseProduct(s.axis);
-        if (s.behind) out.support_force = s.axial_force * s.axis;
+        force.template head<kPos>() = s.force;
+        out.x_ref.template head<kPos>() = tp - lead * s.axis;
+        out.stiffness.template head<kPos>() = stiffness_ * s.axis.cwiseProduct(s.axis);
+        if (s.behind) out.support_force.template head<kPos>() = s.axial_force * s.axis;
       } else {
         out.fault_bits |= kFaultNaN;
       }
+      if constexpr (kPose) force.template tail<3>() = orientation_medium(xd);  // (the orientation: the medium only)
     } else if (mode_ == Mode::kConstrained) {
       // 002 §3.2's third mode: held on the path (or grid) by an impedance, the viscous medium along it
       bool on_grid = false;  // (validate() allows a grid only in 2-D)
-      mic::ConstraintForce<kTask> c;
+      mic::ConstraintForce<kPos> c;
+      const VecP from_p = path_from_.template head<kPos>();
       if constexpr (kTask == 2) {
         on_grid = params_.grid_spacing > 0.0;
         if (on_grid) {
-          c = mic::grid_constraint(p, v, path_from_, params_.grid_spacing, params_.constraint_stiffness,
+          c = mic::grid_constraint(p, v, from_p, params_.grid_spacing, params_.constraint_stiffness,
                                    params_.constraint_damping);
         }
       }
       if (!on_grid) {
-        c = mic::path_constraint<kTask>(p, v, path_from_, target_, params_.constraint_stiffness,
-                                        params_.constraint_damping);
+        c = mic::path_constraint<kPos>(p, v, from_p, target_p, params_.constraint_stiffness,
+                                       params_.constraint_damping);
       }
-      force = c.force - params_.damping.across * v;
-      out.x_ref = c.closest;
-      out.stiffness = c.stiffness;
-      out.support_force = c.force;
+      force.template head<kPos>() = c.force - params_.damping.across * v;
+      out.x_ref.template head<kPos>() = c.closest;
+      out.stiffness.template head<kPos>() = c.stiffness;
+      out.support_force.template head<kPos>() = c.force;
+      if constexpr (kPose) force.template tail<3>() = orientation_medium(xd);  // (the orientation: the medium only)
     } else {
-      force = -params_.damping.across * v;  // free: the viscous medium
+      force.template head<kPos>() = -params_.damping.across * v;  // free: the viscous medium
+      if constexpr (kPose) force.template tail<3>() = orientation_medium(xd);
     }
     if constexpr (kVertical >= 0) {
       if (params_.weight.enabled) {
@@ -841,9 +957,19 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
       const double f = 1.0 - (in.time_s - blend_start_s_) / params_.switch_blend_s;
       if (f > 0.0) force += f * blend_offset_;
     }
-    const double raw_norm = force.norm();
-    force = mic::limit_norm<kTask>(force, params_.max_force_N);
-    const double limited = raw_norm > 0.0 && std::isfinite(raw_norm) ? force.norm() / raw_norm : 1.0;
+    // |F| ≤ max_force_N (and |τ| ≤ max_torque_Nm for a pose), directions kept
+    const double raw_norm = force.template head<kPos>().norm();
+    force.template head<kPos>() = mic::limit_norm<kPos>(VecP(force.template head<kPos>()), params_.max_force_N);
+    const double limited = raw_norm > 0.0 && std::isfinite(raw_norm) ? force.template head<kPos>().norm() / raw_norm
+                                                                      : 1.0;
+    out.support_force.template head<kPos>() *= limited;
+    if constexpr (kPose) {
+      const double raw_torque = force.template tail<3>().norm();
+      force.template tail<3>() = mic::limit_norm<3>(Vector3(force.template tail<3>()), params_.max_torque_Nm);
+      if (raw_torque > 0.0 && std::isfinite(raw_torque)) {
+        out.support_force.template tail<3>() *= force.template tail<3>().norm() / raw_torque;
+      }
+    }
     const Vector<kDof> tau_force = jacobian(model_, in.joint.position).transpose() * force;
     const Vector<kDof> tau_gravity =
         params_.gravity_compensation ? gravity(model_, in.joint.position) : Vector<kDof>::Zero();
@@ -851,7 +977,7 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
     // the safety stage would refuse it (torque_limit) and stop the robot.
     const double scale = torque_scale(tau_force, tau_gravity);
     force *= scale;
-    out.support_force *= limited * scale;  // the support as it is applied
+    out.support_force *= scale;  // the support as it is applied
     last_force_ = force;
     out.tau_joint = scale * tau_force + tau_gravity;
     if (!out.tau_joint.allFinite()) {
@@ -866,6 +992,9 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
   const Params& params() const noexcept { return params_; }
   double stiffness() const noexcept { return stiffness_; }
   const mic::DistanceReference& reference() const noexcept { return reference_; }
+  /// A pose task's orientation channel: eq. (17)'s K_ϑ and the reference angle ϑ_r (constant for a position task).
+  double orientation_stiffness() const noexcept { return orientation_stiffness_; }
+  const mic::DistanceReference& orientation_reference() const noexcept { return orientation_reference_; }
   bool reaching() const noexcept { return mode_ == Mode::kReach; }
   bool constrained() const noexcept { return mode_ == Mode::kConstrained; }
   bool tracking() const noexcept { return mode_ == Mode::kTrack; }
@@ -873,14 +1002,54 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
   const mic::WeightSupport& weight_support() const noexcept { return weight_; }
 
  private:
+  /// The target's position (all of it for a position task).
+  VecP target_position() const noexcept { return target_.template head<kPos>(); }
+  /// R = exp([r]×) of a pose's rotation vector (x's last three).
+  static Matrix3 rotation_of(const VecX& pose) noexcept {
+    if constexpr (kPose) {
+      return robots::rigid_handle::rotation(Vector3(pose.template tail<3>()));
+    } else {
+      (void)pose;
+      return Matrix3::Identity();
+    }
+  }
+  /// The viscous medium on the orientation: −K_d⊥ ω (a pose task's free, constrained and moving-target modes).
+  Vector3 orientation_medium(const VecX& twist) const noexcept {
+    if constexpr (kPose) {
+      return -params_.orientation_damping.across * Vector3(twist.template tail<3>());
+    } else {
+      (void)twist;
+      return Vector3::Zero();
+    }
+  }
+
   /// The axial damping behind the reference: at least 2ζ√(K_x m_ψ) along ψ_z (Params::damping_ratio).
-  mic::AxisDamping damping_behind(const Vector<kDof>& q, const VecX& p) const noexcept {
+  mic::AxisDamping damping_behind(const Vector<kDof>& q, const VecP& p) const noexcept {
     mic::AxisDamping damping = params_.damping;
     if (params_.damping_ratio > 0.0) {
-      const VecX axis = mic::direction_to<kTask>(p, target_, axis_);
+      VecX axis = VecX::Zero();
+      axis.template head<kPos>() = mic::direction_to<kPos>(p, target_position(), axis_);
       const double m_axis = axis.dot(task_inertia(model_, q) * axis);
       const double critical = 2.0 * params_.damping_ratio * std::sqrt(std::max(0.0, stiffness_ * m_axis));
       if (std::isfinite(critical)) damping.along = std::max(damping.along, critical);
+    }
+    return damping;
+  }
+  /// The same for the orientation: about φ_z at least 2ζ√(K_ϑ I_φ), I_φ the inertia about the axis.
+  mic::AxisDamping orientation_damping_behind(const Vector<kDof>& q, const Vector3& phi_z) const noexcept {
+    mic::AxisDamping damping = params_.orientation_damping;
+    if constexpr (kPose) {
+      if (params_.damping_ratio > 0.0) {
+        VecX axis = VecX::Zero();
+        axis.template tail<3>() = phi_z;
+        const double i_axis = axis.dot(task_inertia(model_, q) * axis);
+        const double critical =
+            2.0 * params_.damping_ratio * std::sqrt(std::max(0.0, orientation_stiffness_ * i_axis));
+        if (std::isfinite(critical)) damping.along = std::max(damping.along, critical);
+      }
+    } else {
+      (void)q;
+      (void)phi_z;
     }
     return damping;
   }
@@ -911,7 +1080,10 @@ class MinimalIntervention final : public Controller<M::kDof, M::kTaskDim> {
   bool switch_pending_ = false;
   VecX target_ = VecX::Zero();
   VecX path_from_ = VecX::Zero();
-  VecX axis_ = VecX::Unit(kTask - 1);
+  VecP axis_ = VecP::Unit(kPos - 1);
+  mic::DistanceReference orientation_reference_;
+  double orientation_stiffness_ = 0.0;
+  Vector3 orientation_axis_ = Vector3::UnitZ();  // φ_z of the last tick (the fallback at ϑ = 0)
   VecX last_force_ = VecX::Zero();
   VecX blend_offset_ = VecX::Zero();
   double blend_start_s_ = 0.0;
