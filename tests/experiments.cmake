@@ -1,7 +1,7 @@
 # Every reproduction of tools/backdrive-experiments is a ctest test (label sim):
 # `backdrive-experiments run NAME --json` exits 0 iff all its checks pass.
 if(TARGET backdrive-experiments)
-  foreach(exp eq7 fig3 colgate nac manus-stiffness manus-backdrive channel mic-passive mic-active mic-adaptive-stiffness mic-perturbed weight-support admittance-zcl moving-target)
+  foreach(exp eq7 fig3 colgate nac manus-stiffness manus-backdrive channel mic-passive mic-active mic-adaptive-stiffness mic-perturbed weight-support admittance-zcl moving-target mic-pose)
     add_test(NAME experiment_${exp}
              COMMAND $<TARGET_FILE:backdrive-experiments> run ${exp} --json
              WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

@@ -134,6 +134,7 @@ Result run_weight_support(const Options&);
 Result run_mic_perturbed(const Options&);
 Result run_admittance_zcl(const Options&);
 Result run_moving_target(const Options&);
+Result run_mic_pose(const Options&);
 
 void write_svg(const Plot& plot, const std::filesystem::path& file);
 

@@ -73,6 +73,10 @@ const std::vector<Experiment>& registry() {
                         "spline: a small reference distance holds the hand to the path, a large one leaves the "
                         "patient its own; via points switch without a force step (002 Fig. 11)",
        &run_moving_target},
+      {"mic-pose", "the minimal-intervention controller on a 6-D task (position and orientation) on the simulated "
+                   "rigid handle: the target pose reached, the orientation distance following its minimum-jerk "
+                   "reference as the position distance follows its own (002 eq. 6-17)",
+       &run_mic_pose},
   };
   return list;
 }
