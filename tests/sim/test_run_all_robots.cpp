@@ -108,5 +108,69 @@ TEST(RunAllRobots, EveryLawOnEveryRobotFileCompletesTheClockTask) {
   std::filesystem::remove_all(dir);
 }
 
+// issue 8's Must show: `backdrive-run --controller mic` runs the clock task on
+// MIT-MANUS (2-D) and on MIT-MANUS with the vertical module (3-D, with weight
+// support), with the reference distance, the stiffness and the support force in
+// the telemetry. The reference distance is |x_ref − target| (x_ref is the point
+// of the reference sphere toward the hand): half-way through each move it is
+// half the start distance (002 eq. 13 at τ = ½), and it is zero by t_m.
+TEST(RunAllRobots, MicPutsItsReferenceDistanceStiffnessAndSupportInTheTelemetry) {
+  const auto dir = std::filesystem::temp_directory_path() / ("bd_mic_telemetry_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  for (const std::string robot : {"manus_000", "manus_vertical"}) {
+    SCOPED_TRACE(robot);
+    const auto log = dir / (robot + ".lcmlog");
+    const auto r = run_process({backdrive_run(), "--config", source_path("robots/" + robot + ".yaml"), "--controller",
+                                "mic", "--fast", "--duration", "12", "--seed", "3", "--lcm-url", "memq://", "--log",
+                                log.string(), "--json"});
+    ASSERT_EQ(r.status, 0) << r.err << r.out;
+    const DecodedLog decoded = read_log(log);
+    const double t_m = 1.5;  // the file's task.clock.move_time_s (both files)
+    std::vector<const backdrive_lcm::lcmt_event*> targets;
+    for (const auto& e : decoded.events) {
+      if (e.type == kEventTarget) targets.push_back(&e);
+    }
+    ASSERT_GE(targets.size(), 4U);
+    const int dims = robot == "manus_vertical" ? 3 : 2;
+    auto distance = [&](const std::vector<double>& x, const backdrive_lcm::lcmt_event& e) {
+      double d2 = 0.0;
+      for (int a = 0; a < dims; ++a) d2 += (x[a] - e.value[a]) * (x[a] - e.value[a]);
+      return std::sqrt(d2);
+    };
+    int moves = 0;
+    for (std::size_t i = 1; i + 1 < targets.size(); ++i) {  // (the first target is the start: no move)
+      const auto& e = *targets[i];
+      const backdrive_lcm::lcmt_robot_state *start = nullptr, *half = nullptr, *end = nullptr;
+      for (const auto& st : decoded.states) {
+        if (start == nullptr && st.time_s >= e.time_s) start = &st;
+        if (half == nullptr && st.time_s >= e.time_s + 0.5 * t_m) half = &st;
+        if (end == nullptr && st.time_s >= e.time_s + t_m + 0.01) end = &st;
+      }
+      if (start == nullptr || end == nullptr || end->time_s >= targets[i + 1]->time_s) continue;
+      const double d0 = distance(start->x, e);
+      if (d0 < 0.05) continue;
+      ++moves;
+      EXPECT_NEAR(distance(half->x_ref, e) / d0, 0.5, 0.02) << "P" << e.code << ": d_r(t0 + t_m/2) = d0/2";
+      EXPECT_LT(distance(end->x_ref, e), 1e-6) << "P" << e.code << ": d_r = 0 after t_m";
+      double k = 0.0;
+      for (int a = 0; a < dims; ++a) k += half->stiffness[a];
+      EXPECT_GT(k, 10.0) << "eq. (17)'s K_x (N/m) in the stiffness field";
+    }
+    EXPECT_GE(moves, 2);
+    double most_support = 0.0, mean_up = 0.0;
+    for (const auto& st : decoded.states) {
+      double f2 = 0.0;
+      for (int a = 0; a < dims; ++a) f2 += st.support_force[a] * st.support_force[a];
+      most_support = std::max(most_support, std::sqrt(f2));
+      if (dims == 3) mean_up += st.support_force[2] / static_cast<double>(decoded.states.size());
+    }
+    EXPECT_GT(most_support, 1.0) << "N: the support force field carries the support";
+    if (dims == 3) {
+      EXPECT_GT(mean_up, 1.0) << "N: the arm-weight support (002 eq. 18) acts up";
+    }
+  }
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace backdrive::test
