@@ -440,50 +440,44 @@ using canopen::DriveState;
 
 /// A drive's statusword in state s, with random bits where CiA 402 does not care.
 std::uint16_t statusword(DriveState s, std::uint16_t noise) {
-  const std::uint16_t free = noise & 0xFF90;  // bits 4 (voltage enabled), 7 (warning), 8-15
-  switch (s) {
-    case DriveState::kNotReadyToSwitchOn: return free | 0x00;
-    case DriveState::kSwitchOnDisabled: return free | 0x40;
-    case DriveState::kReadyToSwitchOn: return free | 0x21;
-    case DriveState::kSwitchedOn: return free | 0x23;
-    case DriveState::kOperationEnabled: return free | 0x27;
-    case DriveState::kQuickStopActive: return free | 0x07;
-    case DriveState::kFaultReactionActive: return free | 0x0F;
-    case DriveState::kFault: return free | 0x08;
-    case DriveState::kUnknown: break;
-  }
-  return 0x004F;
+  return static_cast<std::uint16_t>((noise & 0xFF90) | canopen::statusword_bits(s));  // bits 4, 7, 8-15 free
 }
 
-/// CiA 402-2 Figure 8's transitions for controlword cw (prev: the last one, for the fault reset's edge).
-DriveState drive_step(DriveState s, std::uint16_t cw, std::uint16_t prev) {
-  const bool disable_voltage = (cw & 0x0082) == 0x0000;
-  const bool quick_stop = (cw & 0x0086) == 0x0002;
-  const bool shutdown = (cw & 0x0087) == 0x0006;
-  const bool switch_on = (cw & 0x008F) == 0x0007;
-  const bool enable = (cw & 0x008F) == 0x000F;
-  switch (s) {
-    case DriveState::kNotReadyToSwitchOn: return DriveState::kSwitchOnDisabled;  // 1
-    case DriveState::kSwitchOnDisabled: return shutdown ? DriveState::kReadyToSwitchOn : s;  // 2
-    case DriveState::kReadyToSwitchOn:
-      return switch_on ? DriveState::kSwitchedOn : (disable_voltage || quick_stop) ? DriveState::kSwitchOnDisabled : s;
-    case DriveState::kSwitchedOn:
-      return enable ? DriveState::kOperationEnabled
-             : shutdown ? DriveState::kReadyToSwitchOn
-             : (disable_voltage || quick_stop) ? DriveState::kSwitchOnDisabled : s;
-    case DriveState::kOperationEnabled:
-      return enable ? s
-             : switch_on ? DriveState::kSwitchedOn
-             : shutdown ? DriveState::kReadyToSwitchOn
-             : quick_stop ? DriveState::kQuickStopActive
-             : disable_voltage ? DriveState::kSwitchOnDisabled : s;
-    case DriveState::kQuickStopActive: return disable_voltage ? DriveState::kSwitchOnDisabled : s;  // 12
-    case DriveState::kFaultReactionActive: return DriveState::kFault;                            // 14
-    case DriveState::kFault:
-      return (cw & 0x80) != 0 && (prev & 0x80) == 0 ? DriveState::kSwitchOnDisabled : s;  // 15: rising edge
-    case DriveState::kUnknown: break;
+DriveState drive_step(DriveState s, std::uint16_t cw, std::uint16_t prev) { return canopen::drive_transition(s, cw, prev); }
+
+TEST(Cia402, TheDrivesTransitionsAreCia402sTable) {
+  using S = DriveState;
+  struct Row {
+    S from;
+    std::uint16_t cw, prev;
+    S to;
+    const char* transition;
+  };
+  // CiA 402-2 Figure 8 / Table 28, the commands as a master writes them
+  const Row rows[] = {
+      {S::kNotReadyToSwitchOn, 0x0000, 0, S::kSwitchOnDisabled, "1 (automatic)"},
+      {S::kSwitchOnDisabled, 0x0006, 0, S::kReadyToSwitchOn, "2 shutdown"},
+      {S::kSwitchOnDisabled, 0x000F, 0, S::kSwitchOnDisabled, "enable is not a command here"},
+      {S::kReadyToSwitchOn, 0x0007, 0, S::kSwitchedOn, "3 switch on"},
+      {S::kSwitchedOn, 0x000F, 0, S::kOperationEnabled, "4 enable operation"},
+      {S::kOperationEnabled, 0x0007, 0, S::kSwitchedOn, "5 disable operation"},
+      {S::kSwitchedOn, 0x0006, 0, S::kReadyToSwitchOn, "6 shutdown"},
+      {S::kReadyToSwitchOn, 0x0000, 0, S::kSwitchOnDisabled, "7 disable voltage"},
+      {S::kReadyToSwitchOn, 0x0002, 0, S::kSwitchOnDisabled, "7 quick stop"},
+      {S::kOperationEnabled, 0x0006, 0, S::kReadyToSwitchOn, "8 shutdown"},
+      {S::kOperationEnabled, 0x0000, 0, S::kSwitchOnDisabled, "9 disable voltage"},
+      {S::kSwitchedOn, 0x0000, 0, S::kSwitchOnDisabled, "10 disable voltage"},
+      {S::kOperationEnabled, 0x0002, 0, S::kQuickStopActive, "11 quick stop"},
+      {S::kQuickStopActive, 0x0000, 0, S::kSwitchOnDisabled, "12 disable voltage"},
+      {S::kFaultReactionActive, 0x0000, 0, S::kFault, "14 (automatic)"},
+      {S::kFault, 0x0080, 0x0000, S::kSwitchOnDisabled, "15 fault reset, rising edge"},
+      {S::kFault, 0x0080, 0x0080, S::kFault, "15 needs the edge"},
+      {S::kFault, 0x000F, 0x0000, S::kFault, "no command leaves fault but the reset"},
+  };
+  for (const Row& r : rows) {
+    EXPECT_EQ(canopen::drive_transition(r.from, r.cw, r.prev), r.to) << r.transition;
+    EXPECT_EQ(canopen::drive_state(canopen::statusword_bits(r.from)), r.from) << r.transition;
   }
-  return s;
 }
 
 TEST(Cia402, StatuswordsDecodeWhateverTheDontCareBits) {

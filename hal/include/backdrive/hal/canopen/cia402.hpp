@@ -5,7 +5,9 @@
 // machine by reading the statusword every cycle and sending the command for
 // the state it reads (never open-loop: a drive that does not follow stays
 // where it is, and the caller's timeout turns that into a bring-up error).
-// Pure functions, noexcept.
+// Pure functions, noexcept. The drive's side of the machine (drive_transition,
+// statusword_bits) is here too, for the simulated drive: one table of
+// CiA 402-2's transitions for both ends.
 //
 // Statusword (CiA 402-2 Table 30; x: bits that do not matter):
 //   not ready to switch on   xxxx xxxx x0xx 0000   (sw & 0x4F) == 0x00
@@ -97,5 +99,56 @@ constexpr std::uint16_t command_toward_enabled(DriveState s, bool fault_reset_hi
 
 /// The controlword that takes the torque off: disable voltage from any state (transitions 7, 9, 10, 12).
 constexpr std::uint16_t command_torque_off() noexcept { return controlword::kDisableVoltage; }
+
+/// The statusword's state bits for state s (bits 0-3, 5, 6; the others zero): what a drive reports.
+constexpr std::uint16_t statusword_bits(DriveState s) noexcept {
+  switch (s) {
+    case DriveState::kNotReadyToSwitchOn: return 0x0000;
+    case DriveState::kSwitchOnDisabled: return 0x0040;
+    case DriveState::kReadyToSwitchOn: return 0x0021;
+    case DriveState::kSwitchedOn: return 0x0023;
+    case DriveState::kOperationEnabled: return 0x0027;
+    case DriveState::kQuickStopActive: return 0x0007;
+    case DriveState::kFaultReactionActive: return 0x000F;
+    case DriveState::kFault: return 0x0008;
+    case DriveState::kUnknown: break;
+  }
+  return 0x0008;
+}
+
+/// A drive's next state for controlword cw (CiA 402-2 Figure 8, the drive's side; prev: the
+/// controlword before, for the fault reset's rising edge). The automatic transitions (1: not
+/// ready → switch on disabled; 14: fault reaction → fault) happen on any call.
+constexpr DriveState drive_transition(DriveState s, std::uint16_t cw, std::uint16_t prev) noexcept {
+  const bool disable_voltage = (cw & 0x0082) == 0x0000;
+  const bool quick_stop = (cw & 0x0086) == 0x0002;
+  const bool shutdown = (cw & 0x0087) == 0x0006;
+  const bool switch_on = (cw & 0x008F) == 0x0007;
+  const bool enable = (cw & 0x008F) == 0x000F;
+  switch (s) {
+    case DriveState::kNotReadyToSwitchOn: return DriveState::kSwitchOnDisabled;               // 1
+    case DriveState::kSwitchOnDisabled: return shutdown ? DriveState::kReadyToSwitchOn : s;  // 2
+    case DriveState::kReadyToSwitchOn:                                                        // 3, 7
+      return switch_on ? DriveState::kSwitchedOn : (disable_voltage || quick_stop) ? DriveState::kSwitchOnDisabled : s;
+    case DriveState::kSwitchedOn:  // 4, 6, 10
+      return enable ? DriveState::kOperationEnabled
+             : shutdown ? DriveState::kReadyToSwitchOn
+             : (disable_voltage || quick_stop) ? DriveState::kSwitchOnDisabled
+                                               : s;
+    case DriveState::kOperationEnabled:  // 5, 8, 9, 11
+      return enable ? s
+             : switch_on ? DriveState::kSwitchedOn
+             : shutdown ? DriveState::kReadyToSwitchOn
+             : quick_stop ? DriveState::kQuickStopActive
+             : disable_voltage ? DriveState::kSwitchOnDisabled
+                               : s;
+    case DriveState::kQuickStopActive: return disable_voltage ? DriveState::kSwitchOnDisabled : s;  // 12
+    case DriveState::kFaultReactionActive: return DriveState::kFault;                            // 14
+    case DriveState::kFault:  // 15: bit 7's rising edge
+      return (cw & 0x80) != 0 && (prev & 0x80) == 0 ? DriveState::kSwitchOnDisabled : s;
+    case DriveState::kUnknown: break;
+  }
+  return s;
+}
 
 }  // namespace backdrive::hal::canopen

@@ -1,0 +1,195 @@
+#pragma once
+// A simulated CANopen servo drive (a CiA 301 slave with the CiA 402 profile),
+// for the unit tests of the master and, next, for backdrive-simdrive. It
+// speaks the standard, not a private dialect:
+//   - NMT: boot-up message at power-on and on reset, pre-operational →
+//     operational on start, stopped on stop;
+//   - an SDO server over its object dictionary;
+//   - a heartbeat producer at 1017h;
+//   - the CiA 402 state machine of cia402.hpp driven by its controlword;
+//   - PDOs on SYNC while operational;
+//   - EMCY on an injected fault, and the error reset after a fault reset.
+//
+// The PDO mapping is fixed for now (configurable mapping by SDO is the next
+// step of issue 11; the objects are the ones a cyclic-torque drive maps):
+//   RPDO1 (200h + node, 4 bytes): controlword 6040h (u16), target torque 6071h (i16, ‰ of rated)
+//   TPDO1 (180h + node, 8 bytes): statusword 6041h (u16), position actual 6064h (i32), torque actual 6077h (i16)
+//   TPDO2 (280h + node, 4 bytes): velocity actual 606Ch (i32)
+// The torque it applies (commanded_torque_per_mille) is the target torque
+// only while operation is enabled in cyclic synchronous torque mode (6060h =
+// 10), zero otherwise. Faults for tests: a silent heartbeat, a drive that
+// refuses to enable, a fault with its EMCY code.
+
+#include "backdrive/hal/can/can_bus.hpp"
+#include "backdrive/hal/canopen/cia301.hpp"
+#include "backdrive/hal/canopen/cia402.hpp"
+#include "backdrive/hal/canopen/sdo.hpp"
+
+#include <cstdint>
+
+namespace backdrive::hal::canopen {
+
+struct SimDriveOptions {
+  int node = 1;
+  std::uint16_t heartbeat_ms = 100;     // 1017h at power-on (0: none)
+  std::uint32_t vendor_id = 0x000000BD;  // 1018h:1
+};
+
+class SimDrive {
+ public:
+  static constexpr std::uint32_t kDeviceType = 0x00020192;  // 1000h: CiA 402, servo drive
+
+  SimDrive(can::CanBus& bus, const SimDriveOptions& o) noexcept : bus_(bus), o_(o), sdo_(bus, o.node, od_) {
+    od_.add({0x1000, 0, 4, true, false, kDeviceType});
+    od_.add({0x1017, 0, 2, true, true, o.heartbeat_ms});
+    od_.add({0x1018, 1, 4, true, false, o.vendor_id});
+    od_.add({kControlwordIndex, 0, 2, true, true, 0});
+    od_.add({kStatuswordIndex, 0, 2, true, false, statusword_bits(DriveState::kSwitchOnDisabled)});
+    od_.add({kModesOfOperationIndex, 0, 1, true, true, 0});
+    od_.add({0x6061, 0, 1, true, false, 0});  // modes of operation display
+    od_.add({0x6071, 0, 2, true, true, 0});   // target torque
+    od_.add({0x6064, 0, 4, true, false, 0});  // position actual
+    od_.add({0x606C, 0, 4, true, false, 0});  // velocity actual
+    od_.add({0x6077, 0, 2, true, false, 0});  // torque actual
+  }
+
+  /// Power on (or reset): boot-up message, pre-operational, CiA 402 to switch on disabled.
+  void power_on(double now_s) noexcept {
+    nmt_ = NmtState::kPreOperational;
+    state_ = DriveState::kNotReadyToSwitchOn;
+    advance_state(controlword::kDisableVoltage);
+    (void)bus_.send(heartbeat_frame(o_.node, NmtState::kBootUp));
+    last_heartbeat_s_ = now_s;
+    powered_ = true;
+  }
+
+  /// Everything received since the last step answered, then the heartbeat if due.
+  void step(double now_s) noexcept {
+    if (!powered_) return;
+    can::Frame f{};
+    while (bus_.receive(f) == can::BusStatus::kOk) handle(f, now_s);
+    const std::uint32_t period_ms = od_.value(0x1017, 0).value_or(0);
+    if (period_ms > 0 && !heartbeat_silent_ && now_s - last_heartbeat_s_ >= 1e-3 * period_ms - 1e-9) {
+      (void)bus_.send(heartbeat_frame(o_.node, nmt_));
+      last_heartbeat_s_ = now_s;
+    }
+  }
+
+  // --- the plant side
+  void set_actual(std::int32_t position_counts, std::int32_t velocity_counts_per_s, std::int16_t torque) noexcept {
+    set(0x6064, static_cast<std::uint32_t>(position_counts));
+    set(0x606C, static_cast<std::uint32_t>(velocity_counts_per_s));
+    set(0x6077, static_cast<std::uint16_t>(torque));
+  }
+  /// The torque the drive applies [‰ of rated]: the target only in operation enabled, mode 10.
+  std::int16_t commanded_torque_per_mille() const noexcept {
+    if (state_ != DriveState::kOperationEnabled || mode_ != kCyclicSynchronousTorque) return 0;
+    return target_torque_;
+  }
+  DriveState state() const noexcept { return state_; }
+  NmtState nmt() const noexcept { return nmt_; }
+  ObjectDictionary<16>& dictionary() noexcept { return od_; }
+
+  // --- faults for tests
+  void set_heartbeat_silent(bool silent) noexcept { heartbeat_silent_ = silent; }
+  /// A drive that stays in switch on disabled whatever it is told (a bring-up must fail on it).
+  void set_refuse_enable(bool refuse) noexcept { refuse_enable_ = refuse; }
+  /// A fault: fault reaction, then fault; EMCY with `emcy_code` (error register bit 0, generic).
+  void raise_fault(std::uint16_t emcy_code) noexcept {
+    state_ = DriveState::kFaultReactionActive;
+    publish_state();
+    Emergency e;
+    e.node = o_.node;
+    e.error_code = emcy_code;
+    e.error_register = 0x01;
+    (void)bus_.send(emcy_frame(e));
+    fault_pending_emcy_reset_ = true;
+  }
+
+ private:
+  void set(std::uint16_t index, std::uint32_t v) noexcept {
+    if (ObjectEntry* e = od_.find(index, 0)) e->value = v & (e->size >= 4 ? 0xFFFFFFFFU : ((1U << (8 * e->size)) - 1U));
+  }
+  void publish_state() noexcept { set(kStatuswordIndex, statusword_bits(state_)); }
+
+  void advance_state(std::uint16_t cw) noexcept {
+    DriveState next = drive_transition(state_, cw, last_cw_);
+    if (refuse_enable_ && next == DriveState::kReadyToSwitchOn) next = state_;
+    if (state_ == DriveState::kFault && next == DriveState::kSwitchOnDisabled && fault_pending_emcy_reset_) {
+      Emergency e;  // error reset
+      e.node = o_.node;
+      (void)bus_.send(emcy_frame(e));
+      fault_pending_emcy_reset_ = false;
+    }
+    state_ = next;
+    last_cw_ = cw;
+    publish_state();
+  }
+
+  void handle(const can::Frame& f, double now_s) noexcept {
+    const int id = can::standard_id(f);
+    if (id < 0) return;
+    if (id == static_cast<int>(kNmt) && f.len == 2 && (f.data[1] == 0 || f.data[1] == o_.node)) {
+      switch (f.data[0]) {
+        case 0x01: nmt_ = NmtState::kOperational; break;
+        case 0x02: nmt_ = NmtState::kStopped; break;
+        case 0x80: nmt_ = NmtState::kPreOperational; break;
+        case 0x81:
+        case 0x82: power_on(now_s); break;
+        default: break;
+      }
+      return;
+    }
+    if (nmt_ == NmtState::kStopped) return;  // a stopped node answers NMT only
+    const ObjectEntry* written = nullptr;
+    if (sdo_.on_frame(f, &written)) {
+      if (written != nullptr && written->index == kControlwordIndex) advance_state(static_cast<std::uint16_t>(written->value));
+      if (written != nullptr && written->index == kModesOfOperationIndex) {
+        mode_ = static_cast<std::int8_t>(written->value);
+        set(0x6061, written->value);
+      }
+      if (written != nullptr && written->index == 0x6071) target_torque_ = static_cast<std::int16_t>(written->value);
+      return;
+    }
+    if (nmt_ != NmtState::kOperational) return;
+    if (id == static_cast<int>(kRpdoBase[0]) + o_.node && f.len == 4) {
+      const auto cw = static_cast<std::uint16_t>(f.data[0] | (f.data[1] << 8));
+      target_torque_ = static_cast<std::int16_t>(f.data[2] | (f.data[3] << 8));
+      set(0x6071, static_cast<std::uint16_t>(target_torque_));
+      set(kControlwordIndex, cw);
+      advance_state(cw);
+      return;
+    }
+    if (id == static_cast<int>(kSync)) {
+      if (state_ == DriveState::kFaultReactionActive) advance_state(last_cw_);  // 14: to fault
+      const std::uint32_t sw = od_.value(kStatuswordIndex, 0).value_or(0);
+      const std::uint32_t pos = od_.value(0x6064, 0).value_or(0), vel = od_.value(0x606C, 0).value_or(0);
+      const std::uint32_t tq = od_.value(0x6077, 0).value_or(0);
+      const std::uint8_t t1[8] = {static_cast<std::uint8_t>(sw), static_cast<std::uint8_t>(sw >> 8),
+                                  static_cast<std::uint8_t>(pos), static_cast<std::uint8_t>(pos >> 8),
+                                  static_cast<std::uint8_t>(pos >> 16), static_cast<std::uint8_t>(pos >> 24),
+                                  static_cast<std::uint8_t>(tq), static_cast<std::uint8_t>(tq >> 8)};
+      const std::uint8_t t2[4] = {static_cast<std::uint8_t>(vel), static_cast<std::uint8_t>(vel >> 8),
+                                  static_cast<std::uint8_t>(vel >> 16), static_cast<std::uint8_t>(vel >> 24)};
+      (void)bus_.send(can::make_frame(kTpdoBase[0] + static_cast<std::uint32_t>(o_.node), t1, 8));
+      (void)bus_.send(can::make_frame(kTpdoBase[1] + static_cast<std::uint32_t>(o_.node), t2, 4));
+    }
+  }
+
+  can::CanBus& bus_;
+  SimDriveOptions o_;
+  ObjectDictionary<16> od_;
+  SdoServer<16> sdo_;
+  NmtState nmt_ = NmtState::kBootUp;
+  DriveState state_ = DriveState::kNotReadyToSwitchOn;
+  std::uint16_t last_cw_ = 0;
+  std::int8_t mode_ = 0;
+  std::int16_t target_torque_ = 0;
+  double last_heartbeat_s_ = 0.0;
+  bool powered_ = false;
+  bool heartbeat_silent_ = false;
+  bool refuse_enable_ = false;
+  bool fault_pending_emcy_reset_ = false;
+};
+
+}  // namespace backdrive::hal::canopen
