@@ -1,0 +1,279 @@
+#pragma once
+// The master's side of one CiA 402 drive: bring-up and the cyclic exchange.
+//
+// Bring-up, non-blocking (begin(), then on_frame() for what the bus receives
+// and poll() with the time), each step with its timeout:
+//   1. boot-up      NMT reset communication to the node; its boot-up message
+//   2. configure    by SDO: 1000h must be a CiA 402 device (profile 0192h);
+//                   6060h = 10 (cyclic synchronous torque), checked in 6061h;
+//                   1017h = the heartbeat period the master watches
+//   3. start        NMT start; its heartbeat reports operational
+//   4. enable       each cycle the controlword toward operation enabled, chosen
+//                   from the statusword the drive's TPDO1 reported (never
+//                   open-loop); a state that does not move on within
+//                   transition_timeout_s fails the bring-up
+// A failure leaves the drive told to disable voltage (no torque) and says
+// which node, which step and why (the CiA 301 abort text of a refused SDO,
+// the state a drive stayed in and its statusword).
+//
+// Cyclic, once enabled: write_cycle(torque) sends RPDO1 (controlword,
+// target torque in ‰ of rated); the TPDOs give statusword, position,
+// velocity and torque. A lost heartbeat, an EMCY or a drive that leaves
+// operation enabled is a fault (fault_text says which): the torque sent is
+// then zero and the command is disable voltage.
+//
+// The PDO layout is SimDrive's fixed mapping (sim_drive.hpp); configuring
+// the mapping by SDO is the next step of issue 11. Everything after the
+// constructor is noexcept and allocation-free (the texts are fixed buffers).
+
+#include "backdrive/hal/can/can_bus.hpp"
+#include "backdrive/hal/canopen/cia301.hpp"
+#include "backdrive/hal/canopen/cia402.hpp"
+#include "backdrive/hal/canopen/sdo.hpp"
+
+#include <cstdint>
+#include <cstdio>
+#include <optional>
+
+namespace backdrive::hal::canopen {
+
+struct DriveMasterConfig {
+  int node = 1;
+  double sdo_timeout_s = 0.1;
+  double bootup_timeout_s = 1.0;
+  double start_timeout_s = 0.5;
+  double transition_timeout_s = 0.1;  // per CiA 402 transition while enabling
+  std::uint16_t heartbeat_ms = 20;    // written to the drive's 1017h
+  double heartbeat_timeout_s = 0.05;  // the consumer time (> heartbeat_ms)
+};
+
+class DriveMaster {
+ public:
+  enum class Phase : std::uint8_t { kIdle, kBootUp, kConfigure, kStart, kEnable, kOperational, kFailed, kFault };
+
+  DriveMaster(can::CanBus& bus, const DriveMasterConfig& c) noexcept
+      : bus_(bus), c_(c), sdo_(bus, c.node, c.sdo_timeout_s) {
+    heartbeat_.watch(c.node, c.heartbeat_timeout_s);
+  }
+
+  /// Start the bring-up at time now_s.
+  void begin(double now_s) noexcept {
+    phase_ = Phase::kBootUp;
+    phase_start_s_ = now_s;
+    config_step_ = 0;
+    text_[0] = '\0';
+    emcy_.reset();
+    booted_ = false;
+    have_status_ = false;
+    (void)bus_.send(nmt_frame(NmtCommand::kResetCommunication, c_.node));
+  }
+
+  /// A frame from the bus (every frame may be offered: foreign ones are ignored).
+  void on_frame(const can::Frame& f, double now_s) noexcept {
+    if (sdo_.on_frame(f)) return;
+    if (const auto hb = decode_heartbeat(f); hb && hb->node == c_.node) {
+      heartbeat_.on_frame(f, now_s);
+      if (hb->state == NmtState::kBootUp) booted_ = true;
+      return;
+    }
+    if (const auto e = decode_emcy(f); e && e->node == c_.node) {
+      emcy_ = e;
+      if (e->error_code != 0 && phase_ == Phase::kOperational) {
+        fault(now_s, "EMCY %04Xh (error register %02Xh)", e->error_code, e->error_register);
+      }
+      return;
+    }
+    const int id = can::standard_id(f);
+    if (id == static_cast<int>(kTpdoBase[0]) + c_.node && f.len == 8) {
+      statusword_ = static_cast<std::uint16_t>(f.data[0] | (f.data[1] << 8));
+      position_ = static_cast<std::int32_t>(le32(f.data + 2));
+      torque_ = static_cast<std::int16_t>(f.data[6] | (f.data[7] << 8));
+      have_status_ = true;
+    } else if (id == static_cast<int>(kTpdoBase[1]) + c_.node && f.len == 4) {
+      velocity_ = static_cast<std::int32_t>(le32(f.data));
+    }
+  }
+
+  /// Timeouts and the next bring-up step; call every cycle.
+  void poll(double now_s) noexcept {
+    sdo_.poll(now_s);
+    switch (phase_) {
+      case Phase::kBootUp:
+        if (booted_) {
+          enter(Phase::kConfigure, now_s);
+        } else if (now_s - phase_start_s_ > c_.bootup_timeout_s) {
+          fail(now_s, "boot-up: no boot-up message within %.0f ms of the NMT reset", 1e3 * c_.bootup_timeout_s);
+        }
+        break;
+      case Phase::kConfigure: configure(now_s); break;
+      case Phase::kStart: {
+        const auto s = heartbeat_.state(c_.node);
+        if (s && *s == NmtState::kOperational) {
+          enter(Phase::kEnable, now_s);
+          last_state_ = DriveState::kUnknown;
+        } else if (now_s - phase_start_s_ > c_.start_timeout_s) {
+          fail(now_s, "start: not operational within %.0f ms of NMT start", 1e3 * c_.start_timeout_s);
+        }
+        break;
+      }
+      case Phase::kEnable: {
+        const DriveState s = drive_state(statusword_);
+        if (s == DriveState::kOperationEnabled) {
+          enter(Phase::kOperational, now_s);
+        } else if (have_status_ && s != last_state_) {
+          last_state_ = s;
+          state_since_s_ = now_s;
+        } else if (now_s - (have_status_ ? state_since_s_ : phase_start_s_) > c_.transition_timeout_s) {
+          fail(now_s, "enable: the drive stayed in '%s' (statusword %04Xh) for %.0f ms", to_string(s), statusword_,
+               1e3 * c_.transition_timeout_s);
+        }
+        break;
+      }
+      case Phase::kOperational:
+        if (heartbeat_.lost(now_s) == c_.node) {
+          fault(now_s, "heartbeat lost (none for %.0f ms)", 1e3 * c_.heartbeat_timeout_s);
+        } else if (drive_state(statusword_) != DriveState::kOperationEnabled) {
+          fault(now_s, "the drive left operation enabled: '%s' (statusword %04Xh)", to_string(drive_state(statusword_)),
+                statusword_);
+        }
+        break;
+      case Phase::kIdle:
+      case Phase::kFailed:
+      case Phase::kFault: break;
+    }
+  }
+
+  /// RPDO1 for this cycle: the controlword the phase asks for, and the torque (‰ of rated)
+  /// only while operational. Before the bring-up reaches enable, nothing is sent.
+  can::BusStatus write_cycle(std::int16_t torque_per_mille) noexcept {
+    if (phase_ != Phase::kEnable && phase_ != Phase::kOperational && phase_ != Phase::kFailed &&
+        phase_ != Phase::kFault) {
+      return can::BusStatus::kOk;
+    }
+    std::uint16_t cw = command_torque_off();
+    std::int16_t t = 0;
+    if (phase_ == Phase::kEnable) cw = command_toward_enabled(drive_state(statusword_), (last_cw_ & 0x80) != 0);
+    if (phase_ == Phase::kOperational) {
+      cw = controlword::kEnableOperation;
+      t = torque_per_mille;
+    }
+    last_cw_ = cw;
+    const std::uint8_t d[4] = {static_cast<std::uint8_t>(cw), static_cast<std::uint8_t>(cw >> 8),
+                               static_cast<std::uint8_t>(static_cast<std::uint16_t>(t)),
+                               static_cast<std::uint8_t>(static_cast<std::uint16_t>(t) >> 8)};
+    return bus_.send(can::make_frame(kRpdoBase[0] + static_cast<std::uint32_t>(c_.node), d, 4));
+  }
+
+  Phase phase() const noexcept { return phase_; }
+  bool operational() const noexcept { return phase_ == Phase::kOperational; }
+  /// Why the bring-up failed or the drive faulted ("node 3: enable: ..."); empty otherwise.
+  const char* text() const noexcept { return text_; }
+  DriveState state() const noexcept { return drive_state(statusword_); }
+  std::uint16_t statusword() const noexcept { return statusword_; }
+  std::int32_t position() const noexcept { return position_; }
+  std::int32_t velocity() const noexcept { return velocity_; }
+  std::int16_t torque_actual() const noexcept { return torque_; }
+  const std::optional<Emergency>& last_emcy() const noexcept { return emcy_; }
+  int node() const noexcept { return c_.node; }
+
+ private:
+  static std::uint32_t le32(const std::uint8_t* d) noexcept {
+    return static_cast<std::uint32_t>(d[0]) | (static_cast<std::uint32_t>(d[1]) << 8) |
+           (static_cast<std::uint32_t>(d[2]) << 16) | (static_cast<std::uint32_t>(d[3]) << 24);
+  }
+
+  void enter(Phase p, double now_s) noexcept {
+    phase_ = p;
+    phase_start_s_ = now_s;
+    state_since_s_ = now_s;
+  }
+
+  template <class... A>
+  void say(const char* fmt, A... args) noexcept {
+    const int n = std::snprintf(text_, sizeof text_, "node %d: ", c_.node);
+    if (n > 0 && static_cast<std::size_t>(n) < sizeof text_) std::snprintf(text_ + n, sizeof text_ - n, fmt, args...);
+  }
+  template <class... A>
+  void fail(double now_s, const char* fmt, A... args) noexcept {
+    say(fmt, args...);
+    enter(Phase::kFailed, now_s);
+    (void)write_cycle(0);  // disable voltage
+  }
+  template <class... A>
+  void fault(double now_s, const char* fmt, A... args) noexcept {
+    say(fmt, args...);
+    enter(Phase::kFault, now_s);
+    (void)write_cycle(0);
+  }
+
+  // The configuration by SDO, one transfer per step.
+  void configure(double now_s) noexcept {
+    struct Step {
+      bool upload;
+      std::uint16_t index;
+      std::uint8_t sub;
+      std::uint32_t value;
+      int size;
+    };
+    const Step steps[] = {
+        {true, 0x1000, 0, 0, 0},
+        {false, kModesOfOperationIndex, 0, static_cast<std::uint32_t>(kCyclicSynchronousTorque), 1},
+        {true, 0x6061, 0, 0, 0},
+        {false, 0x1017, 0, c_.heartbeat_ms, 2},
+    };
+    constexpr int kSteps = sizeof steps / sizeof steps[0];
+    if (sdo_.busy()) return;
+    if (sdo_.state() == SdoClient::State::kAborted || sdo_.state() == SdoClient::State::kTimedOut) {
+      const Step& s = steps[config_step_];
+      fail(now_s, "configure: SDO %s %04Xh:%02X: %s (%08Xh)", s.upload ? "read" : "write", s.index, s.sub,
+           sdo_.abort_text(), sdo_.abort_code());
+      return;
+    }
+    if (sdo_.state() == SdoClient::State::kDone && transfer_open_) {
+      transfer_open_ = false;
+      if (config_step_ == 0 && (sdo_.value() & 0xFFFF) != 0x0192) {
+        fail(now_s, "configure: device type 1000h = %08Xh, not a CiA 402 drive (profile 0192h)", sdo_.value());
+        return;
+      }
+      if (config_step_ == 2 && sdo_.value() != static_cast<std::uint32_t>(kCyclicSynchronousTorque)) {
+        fail(now_s, "configure: modes of operation display 6061h = %u after 6060h = 10 (cyclic synchronous torque)",
+             sdo_.value());
+        return;
+      }
+      ++config_step_;
+    }
+    if (config_step_ == kSteps) {
+      heartbeat_.start(now_s);
+      (void)bus_.send(nmt_frame(NmtCommand::kStart, c_.node));
+      enter(Phase::kStart, now_s);
+      return;
+    }
+    const Step& s = steps[config_step_];
+    const bool started = s.upload ? sdo_.start_upload(s.index, s.sub, now_s)
+                                  : sdo_.start_download(s.index, s.sub, s.value, s.size, now_s);
+    if (!started) {
+      fail(now_s, "configure: the SDO request %04Xh:%02X could not be sent (transmit queue full)", s.index, s.sub);
+      return;
+    }
+    transfer_open_ = true;
+  }
+
+  can::CanBus& bus_;
+  DriveMasterConfig c_;
+  SdoClient sdo_;
+  HeartbeatMonitor heartbeat_;
+  Phase phase_ = Phase::kIdle;
+  double phase_start_s_ = 0.0, state_since_s_ = 0.0;
+  int config_step_ = 0;
+  bool transfer_open_ = false;
+  bool booted_ = false;
+  bool have_status_ = false;
+  DriveState last_state_ = DriveState::kUnknown;
+  std::uint16_t statusword_ = 0, last_cw_ = 0;
+  std::int32_t position_ = 0, velocity_ = 0;
+  std::int16_t torque_ = 0;
+  std::optional<Emergency> emcy_;
+  char text_[160] = {};
+};
+
+}  // namespace backdrive::hal::canopen
