@@ -262,7 +262,7 @@ TEST(Cia301, RandomFramesNeverDecodeIntoAnInconsistentValue) {
   using namespace backdrive::hal::canopen;
   std::mt19937 rng(301);
   int sdo = 0, hb = 0, emcy = 0;
-  for (int k = 0; k < 200000; ++k) {
+  for (int k = 0; k < 400000; ++k) {
     Frame f{};
     f.can_id = rng() & (k % 10 == 0 ? 0xE0000FFFU : 0x7FFU);  // some with EFF/RTR/ERR bits
     f.len = static_cast<std::uint8_t>(rng() % 9);
@@ -440,7 +440,11 @@ using canopen::DriveState;
 
 /// A drive's statusword in state s, with random bits where CiA 402 does not care.
 std::uint16_t statusword(DriveState s, std::uint16_t noise) {
-  return static_cast<std::uint16_t>((noise & 0xFF90) | canopen::statusword_bits(s));  // bits 4, 7, 8-15 free
+  // the bits CiA 402 does not care about in state s: 4, 7, 8-15, and 5 where the mask is 0x4F
+  const bool mask_4f = s == DriveState::kNotReadyToSwitchOn || s == DriveState::kSwitchOnDisabled ||
+                       s == DriveState::kFaultReactionActive || s == DriveState::kFault;
+  const std::uint16_t free = mask_4f ? 0xFFB0 : 0xFF90;
+  return static_cast<std::uint16_t>((noise & free) | canopen::statusword_bits(s));
 }
 
 DriveState drive_step(DriveState s, std::uint16_t cw, std::uint16_t prev) { return canopen::drive_transition(s, cw, prev); }
@@ -473,6 +477,11 @@ TEST(Cia402, TheDrivesTransitionsAreCia402sTable) {
       {S::kFault, 0x0080, 0x0000, S::kSwitchOnDisabled, "15 fault reset, rising edge"},
       {S::kFault, 0x0080, 0x0080, S::kFault, "15 needs the edge"},
       {S::kFault, 0x000F, 0x0000, S::kFault, "no command leaves fault but the reset"},
+      {S::kReadyToSwitchOn, 0x000F, 0, S::kOperationEnabled, "3 + 4 switch on + enable operation"},
+      {S::kSwitchedOn, 0x0002, 0, S::kSwitchOnDisabled, "10 quick stop"},
+      {S::kSwitchOnDisabled, 0x0106, 0, S::kReadyToSwitchOn, "2 with halt (bit 8) set: still shutdown"},
+      {S::kSwitchedOn, 0x007F, 0, S::kOperationEnabled, "4 with the mode bits 4-6 set"},
+      {S::kOperationEnabled, 0x000B, 0, S::kQuickStopActive, "11 quick stop with bits 0, 3 set"},
   };
   for (const Row& r : rows) {
     EXPECT_EQ(canopen::drive_transition(r.from, r.cw, r.prev), r.to) << r.transition;

@@ -1,9 +1,12 @@
 // The master's side of a CiA 402 drive (hal/canopen/drive_master.hpp) against
 // the simulated drive (sim_drive.hpp) over the loopback bus: the bring-up to
-// operation enabled and cyclic torque, and each failure with the message a
-// lab needs (which node, which step, why) and no torque: no boot-up, not a
-// CiA 402 device, a refused SDO write (its CiA 301 abort text), a drive that
-// will not enable; then the faults in operation: a lost heartbeat, an EMCY.
+// operation enabled and cyclic torque (clamped), and each failure with the
+// message a lab needs (which node, which step, why) and no torque sent: no
+// boot-up, not a CiA 402 device, a refused SDO write (its CiA 301 abort
+// text), a drive that will not enable, a drive in fault; a retry after a
+// failure; then the faults in operation: a lost heartbeat, an EMCY, a drive
+// stopped or reset by someone else, lost status PDOs. What the master sent
+// is read off the bus by a third endpoint.
 
 #include "backdrive/hal/can/can_bus.hpp"
 #include "backdrive/hal/canopen/drive_master.hpp"
@@ -24,9 +27,28 @@ struct Rig {
   can::LoopbackBus bus;
   can::LoopbackBus::Endpoint& port = bus.connect();
   can::LoopbackBus::Endpoint& drive_port = bus.connect();
+  can::LoopbackBus::Endpoint& sniffer = bus.connect();
   canopen::SimDrive drive{drive_port, canopen::SimDriveOptions{kNode, 100, 0xBD}};
-  DriveMaster master{port, canopen::DriveMasterConfig{kNode, 0.05, 0.2, 0.2, 0.05, 20, 0.05}};
+  static canopen::DriveMasterConfig config() {
+    canopen::DriveMasterConfig c;
+    c.node = kNode;
+    c.sdo_timeout_s = 0.05;
+    c.bootup_timeout_s = 0.2;
+    c.start_timeout_s = 0.2;
+    c.transition_timeout_s = 0.05;
+    c.enable_timeout_s = 0.3;
+    c.heartbeat_ms = 20;
+    c.heartbeat_timeout_s = 0.05;
+    c.pdo_timeout_s = 0.01;
+    c.max_torque_per_mille = 1000;
+    return c;
+  }
+  DriveMaster master{port, config()};
   double now = 0.0;
+  int max_sent_torque = 0;  // the largest |target torque| the master put in an RPDO1 [‰]
+  int sent_torque_before_operational = 0;
+  std::uint16_t last_sent_cw = 0xFFFF;
+  std::int16_t last_sent_torque = 0;
   int max_drive_torque = 0;   // the largest torque the drive applied [‰]
   int torque_before_operational = 0;  // ... in a cycle that ended with the master not yet operational
 
@@ -38,11 +60,24 @@ struct Rig {
     can::Frame f{};
     while (port.receive(f) == can::BusStatus::kOk) master.on_frame(f, now);
     master.poll(now);
+    const bool was_operational = master.operational();
     (void)master.write_cycle(torque);
+    read_sent(was_operational);
     drive.step(now);
     max_drive_torque = std::max<int>(max_drive_torque, std::abs(drive.commanded_torque_per_mille()));
     if (!master.operational()) {
       torque_before_operational = std::max<int>(torque_before_operational, std::abs(drive.commanded_torque_per_mille()));
+    }
+  }
+  /// What the master sent this cycle (RPDO1 to the node).
+  void read_sent(bool operational) {
+    can::Frame f{};
+    while (sniffer.receive(f) == can::BusStatus::kOk) {
+      if (can::standard_id(f) != static_cast<int>(canopen::kRpdoBase[0]) + kNode || f.len != 4) continue;
+      last_sent_cw = static_cast<std::uint16_t>(f.data[0] | (f.data[1] << 8));
+      last_sent_torque = static_cast<std::int16_t>(f.data[2] | (f.data[3] << 8));
+      max_sent_torque = std::max<int>(max_sent_torque, std::abs(last_sent_torque));
+      if (!operational) sent_torque_before_operational = std::max<int>(sent_torque_before_operational, std::abs(last_sent_torque));
     }
   }
   void run(double seconds, std::int16_t torque) {
@@ -62,6 +97,7 @@ TEST(DriveMaster, BringsTheDriveToOperationEnabledAndTheTorqueFlows) {
   }
   ASSERT_TRUE(r.master.operational()) << r.master.text();
   EXPECT_EQ(r.torque_before_operational, 0) << "no torque during the bring-up";
+  EXPECT_EQ(r.sent_torque_before_operational, 0) << "none sent either";
   EXPECT_EQ(r.drive.commanded_torque_per_mille(), 200) << "from the cycle it is operational";
   EXPECT_LT(cycles, 100) << "ms";
   EXPECT_EQ(r.drive.dictionary().value(0x1017, 0), 20U) << "the master's heartbeat period written";
@@ -73,6 +109,11 @@ TEST(DriveMaster, BringsTheDriveToOperationEnabledAndTheTorqueFlows) {
   EXPECT_EQ(r.master.velocity(), 77);
   EXPECT_EQ(r.master.torque_actual(), 12);
   EXPECT_STREQ(r.master.text(), "");
+  r.run(0.005, 5000);
+  EXPECT_EQ(r.last_sent_torque, 1000) << "clamped to max_torque_per_mille";
+  EXPECT_EQ(r.drive.commanded_torque_per_mille(), 1000);
+  r.run(0.005, -5000);
+  EXPECT_EQ(r.drive.commanded_torque_per_mille(), -1000);
 }
 
 TEST(DriveMaster, EachFailedBringUpSaysWhichNodeWhichStepAndWhyAndNoTorqueIsApplied) {
@@ -110,12 +151,33 @@ TEST(DriveMaster, EachFailedBringUpSaysWhichNodeWhichStepAndWhyAndNoTorqueIsAppl
     r.run(0.5, 200);
     EXPECT_EQ(r.master.phase(), DriveMaster::Phase::kFailed);
     EXPECT_TRUE(r.said("enable: the drive stayed in 'switch on disabled' (statusword 0040h)")) << r.master.text();
-    EXPECT_EQ(r.max_drive_torque, 0);
+    EXPECT_EQ(r.max_sent_torque, 0);
+    EXPECT_EQ(r.last_sent_cw, 0x0000) << "disable voltage after the failure";
+    // the same master tries again once the drive will enable: every step afresh
+    r.drive.set_refuse_enable(false);
+    r.master.begin(r.now);
+    r.run(0.2, 200);
+    EXPECT_TRUE(r.master.operational()) << r.master.text();
+    EXPECT_STREQ(r.master.text(), "");
+  }
+  {
+    Rig r;  // the drive is in fault when the bring-up reaches enable: the operator's to clear
+    r.drive.power_on(0.0);
+    r.master.begin(0.0);
+    while (r.master.phase() != DriveMaster::Phase::kEnable && r.now < 0.2) r.cycle(200);
+    ASSERT_EQ(r.master.phase(), DriveMaster::Phase::kEnable) << r.master.text();
+    r.drive.raise_fault(0x7500);  // communication error
+    r.run(0.1, 200);
+    EXPECT_EQ(r.master.phase(), DriveMaster::Phase::kFailed);
+    EXPECT_TRUE(r.said("EMCY 7500h") || r.said("clear its fault first")) << r.master.text();
+    EXPECT_EQ(r.max_sent_torque, 0);
+    EXPECT_NE(r.drive.state(), DriveState::kOperationEnabled) << "its fault was not reset behind the operator's back";
   }
 }
 
-TEST(DriveMaster, ALostHeartbeatOrAnEmcyInOperationIsAFaultAndTheTorqueGoesOff) {
-  for (int kind = 0; kind < 2; ++kind) {
+TEST(DriveMaster, ALostHeartbeatAnEmcyAStopAResetOrLostPdosInOperationAreFaultsAndTheTorqueGoesOff) {
+  for (int kind = 0; kind < 5; ++kind) {
+    SCOPED_TRACE(kind);
     Rig r;
     r.drive.power_on(0.0);
     r.master.begin(0.0);
@@ -123,22 +185,34 @@ TEST(DriveMaster, ALostHeartbeatOrAnEmcyInOperationIsAFaultAndTheTorqueGoesOff) 
     ASSERT_TRUE(r.master.operational()) << r.master.text();
     ASSERT_EQ(r.drive.commanded_torque_per_mille(), 300);
     const double t_fault = r.now;
-    if (kind == 0) {
-      r.drive.set_heartbeat_silent(true);
-    } else {
-      r.drive.raise_fault(0x2310);
+    switch (kind) {
+      case 0: r.drive.set_heartbeat_silent(true); break;
+      case 1: r.drive.raise_fault(0x2310); break;
+      case 2: (void)r.sniffer.send(canopen::nmt_frame(canopen::NmtCommand::kStop, Rig::kNode)); break;  // another master
+      case 3: r.drive.power_on(r.now); break;  // the drive reset (its boot-up)
+      default: r.drive_port.set_tx_budget(0); break;  // nothing the drive sends arrives
     }
     while (r.master.phase() == DriveMaster::Phase::kOperational && r.now < t_fault + 0.2) r.cycle(300);
     EXPECT_EQ(r.master.phase(), DriveMaster::Phase::kFault);
     if (kind == 0) {
       EXPECT_TRUE(r.said("heartbeat lost")) << r.master.text();
       EXPECT_LE(r.now - t_fault, 0.05 + 0.02 + 0.002) << "within the consumer time of the last heartbeat";
-    } else {
+    } else if (kind == 1) {
       EXPECT_TRUE(r.said("EMCY 2310h")) << r.master.text();
       EXPECT_LE(r.now - t_fault, 0.002);
+    } else if (kind == 2 || kind == 3) {
+      EXPECT_TRUE(r.said("no longer NMT operational")) << r.master.text();
+      EXPECT_LE(r.now - t_fault, 0.03) << "its next heartbeat (20 ms, or the boot-up at once)";
+    } else {
+      EXPECT_TRUE(r.said("no status PDO")) << r.master.text();
+      EXPECT_LE(r.now - t_fault, 0.01 + 0.002);
     }
     r.run(0.01, 300);
-    EXPECT_EQ(r.drive.commanded_torque_per_mille(), 0) << "the master told the drive to disable voltage";
+    EXPECT_EQ(r.last_sent_cw, 0x0000) << "the master sends disable voltage";
+    EXPECT_EQ(r.last_sent_torque, 0);
+    if (kind != 4) {
+      EXPECT_EQ(r.drive.commanded_torque_per_mille(), 0);
+    }
   }
 }
 

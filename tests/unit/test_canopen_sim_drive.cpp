@@ -177,6 +177,27 @@ TEST(SimDrive, ASilentHeartbeatARefusedEnableAndAStoppedNode) {
         << "the master reads where the drive stays: a bring-up times out here";
   }
   {
+    Master m;  // enabled, then NMT stopped: the torque goes off (6007h = 2), and stays off
+    m.bring_up();
+    for (int k = 0; k < 8; ++k) m.cycle(100);
+    ASSERT_EQ(m.drive.commanded_torque_per_mille(), 100);
+    ASSERT_EQ(m.port.send(canopen::nmt_frame(canopen::NmtCommand::kStop, Master::kNode)), BusStatus::kOk);
+    m.wait(0.001);
+    EXPECT_EQ(m.drive.commanded_torque_per_mille(), 0);
+    EXPECT_EQ(m.drive.state(), DriveState::kSwitchOnDisabled);
+    ASSERT_EQ(m.port.send(canopen::nmt_frame(canopen::NmtCommand::kStart, Master::kNode)), BusStatus::kOk);
+    m.wait(0.001);
+    EXPECT_EQ(m.drive.commanded_torque_per_mille(), 0) << "started again, it does not resume on its own";
+  }
+  {
+    Master m;  // enabled in another mode than cyclic synchronous torque: no torque
+    m.bring_up();
+    ASSERT_EQ(m.transfer(false, canopen::kModesOfOperationIndex, 0, 8, 1), canopen::SdoClient::State::kDone);
+    for (int k = 0; k < 8; ++k) m.cycle(100, true);
+    EXPECT_EQ(m.drive.state(), DriveState::kOperationEnabled);
+    EXPECT_EQ(m.drive.commanded_torque_per_mille(), 0);
+  }
+  {
     Master m;
     m.bring_up();
     ASSERT_EQ(m.port.send(canopen::nmt_frame(canopen::NmtCommand::kStop, Master::kNode)), BusStatus::kOk);

@@ -70,7 +70,7 @@ inline std::optional<Heartbeat> decode_heartbeat(const Frame& f) noexcept {
 // ---- SYNC (CiA 301 §7.2.5): no data, or a 1-byte counter 1..240
 inline Frame sync_frame(int counter = 0) noexcept {
   const std::uint8_t d[1] = {static_cast<std::uint8_t>(counter)};
-  return can::make_frame(kSync, d, counter > 0 ? 1 : 0);
+  return can::make_frame(kSync, d, counter >= 1 && counter <= 240 ? 1 : 0);  // outside 1..240: no counter
 }
 
 // ---- EMCY (CiA 301 §7.2.7): error code (LE), error register (1001h), 5 manufacturer bytes
@@ -199,6 +199,7 @@ inline std::optional<Sdo> decode_sdo(const Frame& f) noexcept {
     s.value = detail::get_u32(f.data, 4);
     return s;
   }
+  if ((cs == 1 || cs == 2) && ((cmd & 0x10) != 0 || (!sz && n != 0))) return std::nullopt;  // reserved bit, n without s
   if (!from_server && cs == 1) {  // initiate download
     if (!e) return std::nullopt;  // segmented download: not yet
     s.kind = SdoKind::kDownloadRequest;

@@ -128,8 +128,11 @@ constexpr DriveState drive_transition(DriveState s, std::uint16_t cw, std::uint1
   switch (s) {
     case DriveState::kNotReadyToSwitchOn: return DriveState::kSwitchOnDisabled;               // 1
     case DriveState::kSwitchOnDisabled: return shutdown ? DriveState::kReadyToSwitchOn : s;  // 2
-    case DriveState::kReadyToSwitchOn:                                                        // 3, 7
-      return switch_on ? DriveState::kSwitchedOn : (disable_voltage || quick_stop) ? DriveState::kSwitchOnDisabled : s;
+    case DriveState::kReadyToSwitchOn:  // 3, 3 + 4 ("switch on + enable operation"), 7
+      return switch_on ? DriveState::kSwitchedOn
+             : enable  ? DriveState::kOperationEnabled
+             : (disable_voltage || quick_stop) ? DriveState::kSwitchOnDisabled
+                                               : s;
     case DriveState::kSwitchedOn:  // 4, 6, 10
       return enable ? DriveState::kOperationEnabled
              : shutdown ? DriveState::kReadyToSwitchOn

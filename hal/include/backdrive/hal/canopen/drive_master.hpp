@@ -9,18 +9,25 @@
 //                   1017h = the heartbeat period the master watches
 //   3. start        NMT start; its heartbeat reports operational
 //   4. enable       each cycle the controlword toward operation enabled, chosen
-//                   from the statusword the drive's TPDO1 reported (never
-//                   open-loop); a state that does not move on within
-//                   transition_timeout_s fails the bring-up
+//                   from the statusword of a TPDO1 received in this phase
+//                   (never open-loop, never from an old one); a state that
+//                   does not move on within transition_timeout_s, or an enable
+//                   that takes longer than enable_timeout_s in all, fails the
+//                   bring-up. A drive in fault (or an EMCY) fails it too: a
+//                   fault present at bring-up is for the operator to clear
+//                   (reset_faults_at_bring_up: true lets the master reset it)
 // A failure leaves the drive told to disable voltage (no torque) and says
 // which node, which step and why (the CiA 301 abort text of a refused SDO,
-// the state a drive stayed in and its statusword).
+// the state a drive stayed in and its statusword). begin() may be called
+// again: every step starts afresh.
 //
 // Cyclic, once enabled: write_cycle(torque) sends RPDO1 (controlword,
-// target torque in ‰ of rated); the TPDOs give statusword, position,
-// velocity and torque. A lost heartbeat, an EMCY or a drive that leaves
-// operation enabled is a fault (fault_text says which): the torque sent is
-// then zero and the command is disable voltage.
+// target torque in ‰ of rated, clamped to ±max_torque_per_mille); the TPDOs
+// give statusword, position, velocity and torque. A fault (text() says
+// which): a lost heartbeat; a heartbeat that is not operational (the drive
+// was stopped or reset: its boot-up); no TPDO1 for pdo_timeout_s; an EMCY; a
+// drive that leaves operation enabled. The torque sent is then zero and the
+// command is disable voltage.
 //
 // The PDO layout is SimDrive's fixed mapping (sim_drive.hpp); configuring
 // the mapping by SDO is the next step of issue 11. Everything after the
@@ -43,8 +50,12 @@ struct DriveMasterConfig {
   double bootup_timeout_s = 1.0;
   double start_timeout_s = 0.5;
   double transition_timeout_s = 0.1;  // per CiA 402 transition while enabling
+  double enable_timeout_s = 1.0;      // the whole enable
   std::uint16_t heartbeat_ms = 20;    // written to the drive's 1017h
   double heartbeat_timeout_s = 0.05;  // the consumer time (> heartbeat_ms)
+  double pdo_timeout_s = 0.01;        // operational: no TPDO1 for this long is a fault
+  std::int16_t max_torque_per_mille = 1000;  // the target torque's bound [‰ of rated]
+  bool reset_faults_at_bring_up = false;
 };
 
 class DriveMaster {
@@ -52,19 +63,27 @@ class DriveMaster {
   enum class Phase : std::uint8_t { kIdle, kBootUp, kConfigure, kStart, kEnable, kOperational, kFailed, kFault };
 
   DriveMaster(can::CanBus& bus, const DriveMasterConfig& c) noexcept
-      : bus_(bus), c_(c), sdo_(bus, c.node, c.sdo_timeout_s) {
-    heartbeat_.watch(c.node, c.heartbeat_timeout_s);
-  }
+      : bus_(bus), c_(c), sdo_(bus, c.node, c.sdo_timeout_s) {}
 
-  /// Start the bring-up at time now_s.
+  /// Start (or restart) the bring-up at time now_s.
   void begin(double now_s) noexcept {
-    phase_ = Phase::kBootUp;
-    phase_start_s_ = now_s;
-    config_step_ = 0;
     text_[0] = '\0';
     emcy_.reset();
+    sdo_.reset();
+    heartbeat_ = HeartbeatMonitor{};
+    config_step_ = 0;
+    transfer_open_ = false;
     booted_ = false;
     have_status_ = false;
+    statusword_ = 0;
+    last_cw_ = 0;
+    last_state_ = DriveState::kUnknown;
+    enter(Phase::kBootUp, now_s);
+    if (!valid_node(c_.node) || !heartbeat_.watch(c_.node, c_.heartbeat_timeout_s)) {
+      fail(now_s, "the node id must be 1..127 and the heartbeat consumer time > 0");
+      return;
+    }
+    enable_start_s_ = now_s;
     (void)bus_.send(nmt_frame(NmtCommand::kResetCommunication, c_.node));
   }
 
@@ -80,16 +99,21 @@ class DriveMaster {
       emcy_ = e;
       if (e->error_code != 0 && phase_ == Phase::kOperational) {
         fault(now_s, "EMCY %04Xh (error register %02Xh)", e->error_code, e->error_register);
+      } else if (e->error_code != 0 && phase_ != Phase::kFailed && phase_ != Phase::kFault &&
+                 !c_.reset_faults_at_bring_up) {
+        fail(now_s, "bring-up: EMCY %04Xh (error register %02Xh)", e->error_code, e->error_register);
       }
       return;
     }
     const int id = can::standard_id(f);
-    if (id == static_cast<int>(kTpdoBase[0]) + c_.node && f.len == 8) {
+    const bool cyclic = phase_ == Phase::kEnable || phase_ == Phase::kOperational;  // PDOs of this bring-up only
+    if (cyclic && id == static_cast<int>(kTpdoBase[0]) + c_.node && f.len == 8) {
       statusword_ = static_cast<std::uint16_t>(f.data[0] | (f.data[1] << 8));
       position_ = static_cast<std::int32_t>(le32(f.data + 2));
       torque_ = static_cast<std::int16_t>(f.data[6] | (f.data[7] << 8));
       have_status_ = true;
-    } else if (id == static_cast<int>(kTpdoBase[1]) + c_.node && f.len == 4) {
+      last_status_s_ = now_s;
+    } else if (cyclic && id == static_cast<int>(kTpdoBase[1]) + c_.node && f.len == 4) {
       velocity_ = static_cast<std::int32_t>(le32(f.data));
     }
   }
@@ -102,7 +126,7 @@ class DriveMaster {
         if (booted_) {
           enter(Phase::kConfigure, now_s);
         } else if (now_s - phase_start_s_ > c_.bootup_timeout_s) {
-          fail(now_s, "boot-up: no boot-up message within %.0f ms of the NMT reset", 1e3 * c_.bootup_timeout_s);
+          fail(now_s, "boot-up: no boot-up message within %d ms of the NMT reset", ms(c_.bootup_timeout_s));
         }
         break;
       case Phase::kConfigure: configure(now_s); break;
@@ -110,33 +134,49 @@ class DriveMaster {
         const auto s = heartbeat_.state(c_.node);
         if (s && *s == NmtState::kOperational) {
           enter(Phase::kEnable, now_s);
+          enable_start_s_ = now_s;
+          have_status_ = false;
           last_state_ = DriveState::kUnknown;
         } else if (now_s - phase_start_s_ > c_.start_timeout_s) {
-          fail(now_s, "start: not operational within %.0f ms of NMT start", 1e3 * c_.start_timeout_s);
+          fail(now_s, "start: not operational within %d ms of NMT start", ms(c_.start_timeout_s));
         }
         break;
       }
       case Phase::kEnable: {
         const DriveState s = drive_state(statusword_);
-        if (s == DriveState::kOperationEnabled) {
+        if (have_status_ && s == DriveState::kOperationEnabled) {
           enter(Phase::kOperational, now_s);
+        } else if (have_status_ && (s == DriveState::kFault || s == DriveState::kFaultReactionActive) &&
+                   !c_.reset_faults_at_bring_up) {
+          fail(now_s, "enable: the drive is in '%s' (statusword %04Xh); clear its fault first", to_string(s),
+               statusword_);
+        } else if (now_s - enable_start_s_ > c_.enable_timeout_s) {
+          fail(now_s, "enable: not enabled within %d ms (now '%s', statusword %04Xh)", ms(c_.enable_timeout_s),
+               to_string(s), statusword_);
         } else if (have_status_ && s != last_state_) {
           last_state_ = s;
           state_since_s_ = now_s;
         } else if (now_s - (have_status_ ? state_since_s_ : phase_start_s_) > c_.transition_timeout_s) {
-          fail(now_s, "enable: the drive stayed in '%s' (statusword %04Xh) for %.0f ms", to_string(s), statusword_,
-               1e3 * c_.transition_timeout_s);
+          fail(now_s, "enable: the drive stayed in '%s' (statusword %04Xh) for %d ms", to_string(s), statusword_,
+               ms(c_.transition_timeout_s));
         }
         break;
       }
-      case Phase::kOperational:
+      case Phase::kOperational: {
+        const auto nmt = heartbeat_.state(c_.node);
         if (heartbeat_.lost(now_s) == c_.node) {
-          fault(now_s, "heartbeat lost (none for %.0f ms)", 1e3 * c_.heartbeat_timeout_s);
+          fault(now_s, "heartbeat lost (none for %d ms)", ms(c_.heartbeat_timeout_s));
+        } else if (!nmt || *nmt != NmtState::kOperational) {
+          fault(now_s, "the drive is no longer NMT operational (heartbeat state %02Xh: stopped or reset)",
+                nmt ? static_cast<unsigned>(*nmt) : 0U);
+        } else if (now_s - last_status_s_ > c_.pdo_timeout_s) {
+          fault(now_s, "no status PDO (TPDO1) for %d ms", ms(c_.pdo_timeout_s));
         } else if (drive_state(statusword_) != DriveState::kOperationEnabled) {
           fault(now_s, "the drive left operation enabled: '%s' (statusword %04Xh)", to_string(drive_state(statusword_)),
                 statusword_);
         }
         break;
+      }
       case Phase::kIdle:
       case Phase::kFailed:
       case Phase::kFault: break;
@@ -155,7 +195,8 @@ class DriveMaster {
     if (phase_ == Phase::kEnable) cw = command_toward_enabled(drive_state(statusword_), (last_cw_ & 0x80) != 0);
     if (phase_ == Phase::kOperational) {
       cw = controlword::kEnableOperation;
-      t = torque_per_mille;
+      const std::int16_t lim = c_.max_torque_per_mille > 0 ? c_.max_torque_per_mille : 0;
+      t = torque_per_mille > lim ? lim : (torque_per_mille < -lim ? static_cast<std::int16_t>(-lim) : torque_per_mille);
     }
     last_cw_ = cw;
     const std::uint8_t d[4] = {static_cast<std::uint8_t>(cw), static_cast<std::uint8_t>(cw >> 8),
@@ -177,6 +218,10 @@ class DriveMaster {
   int node() const noexcept { return c_.node; }
 
  private:
+  static int ms(double seconds) noexcept {
+    const double v = 1e3 * seconds;
+    return v > 1e6 ? 1000000 : (v > 0.0 ? static_cast<int>(v + 0.5) : 0);
+  }
   static std::uint32_t le32(const std::uint8_t* d) noexcept {
     return static_cast<std::uint32_t>(d[0]) | (static_cast<std::uint32_t>(d[1]) << 8) |
            (static_cast<std::uint32_t>(d[2]) << 16) | (static_cast<std::uint32_t>(d[3]) << 24);
@@ -225,8 +270,8 @@ class DriveMaster {
     if (sdo_.busy()) return;
     if (sdo_.state() == SdoClient::State::kAborted || sdo_.state() == SdoClient::State::kTimedOut) {
       const Step& s = steps[config_step_];
-      fail(now_s, "configure: SDO %s %04Xh:%02X: %s (%08Xh)", s.upload ? "read" : "write", s.index, s.sub,
-           sdo_.abort_text(), sdo_.abort_code());
+      fail(now_s, "configure: SDO %s %04Xh:%02X: %s (%08Xh)", s.upload ? "read" : "write", static_cast<unsigned>(s.index),
+           static_cast<unsigned>(s.sub), sdo_.abort_text(), static_cast<unsigned>(sdo_.abort_code()));
       return;
     }
     if (sdo_.state() == SdoClient::State::kDone && transfer_open_) {
@@ -263,7 +308,7 @@ class DriveMaster {
   SdoClient sdo_;
   HeartbeatMonitor heartbeat_;
   Phase phase_ = Phase::kIdle;
-  double phase_start_s_ = 0.0, state_since_s_ = 0.0;
+  double phase_start_s_ = 0.0, state_since_s_ = 0.0, enable_start_s_ = 0.0, last_status_s_ = 0.0;
   int config_step_ = 0;
   bool transfer_open_ = false;
   bool booted_ = false;

@@ -42,6 +42,14 @@ class SdoClient {
   SdoClient(can::CanBus& bus, int node, double timeout_s = 0.1) noexcept
       : bus_(bus), node_(node), timeout_s_(timeout_s > 0.0 ? timeout_s : 0.1) {}
 
+  /// Forget any transfer (a new bring-up): idle, nothing pending.
+  void reset() noexcept {
+    state_ = State::kIdle;
+    value_ = 0;
+    size_ = 0;
+    abort_ = 0;
+  }
+
   /// Write `size` (1..4) bytes of `value` to index:sub. False while a transfer is under way or the send failed.
   bool start_download(std::uint16_t index, std::uint8_t sub, std::uint32_t value, int size, double now_s) noexcept {
     return start(sdo_download_request(node_, index, sub, value, size), index, sub, false, now_s);

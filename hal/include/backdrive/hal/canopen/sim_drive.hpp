@@ -16,9 +16,12 @@
 //   TPDO1 (180h + node, 8 bytes): statusword 6041h (u16), position actual 6064h (i32), torque actual 6077h (i16)
 //   TPDO2 (280h + node, 4 bytes): velocity actual 606Ch (i32)
 // The torque it applies (commanded_torque_per_mille) is the target torque
-// only while operation is enabled in cyclic synchronous torque mode (6060h =
-// 10), zero otherwise. Faults for tests: a silent heartbeat, a drive that
-// refuses to enable, a fault with its EMCY code.
+// only while the node is NMT operational and operation is enabled in cyclic
+// synchronous torque mode (6060h = 10), zero otherwise. Leaving NMT
+// operational while enabled disables voltage (abort connection option 6007h
+// = 2). Reset node restores every object's power-on value, reset
+// communication those of 1000h-1FFFh. Faults for tests: a silent heartbeat,
+// a drive that refuses to enable, a fault with its EMCY code.
 
 #include "backdrive/hal/can/can_bus.hpp"
 #include "backdrive/hal/canopen/cia301.hpp"
@@ -40,6 +43,14 @@ class SimDrive {
   static constexpr std::uint32_t kDeviceType = 0x00020192;  // 1000h: CiA 402, servo drive
 
   SimDrive(can::CanBus& bus, const SimDriveOptions& o) noexcept : bus_(bus), o_(o), sdo_(bus, o.node, od_) {
+    init_dictionary(o);
+    power_on_od_ = od_;
+  }
+  /// The dictionary's power-on values from now on (a test's change survives a reset node).
+  void keep_as_power_on() noexcept { power_on_od_ = od_; }
+
+ private:
+  void init_dictionary(const SimDriveOptions& o) noexcept {
     od_.add({0x1000, 0, 4, true, false, kDeviceType});
     od_.add({0x1017, 0, 2, true, true, o.heartbeat_ms});
     od_.add({0x1018, 1, 4, true, false, o.vendor_id});
@@ -53,8 +64,22 @@ class SimDrive {
     od_.add({0x6077, 0, 2, true, false, 0});  // torque actual
   }
 
-  /// Power on (or reset): boot-up message, pre-operational, CiA 402 to switch on disabled.
+ public:
+
+  /// Power on (or reset node): every object at its power-on value, boot-up message,
+  /// pre-operational, CiA 402 to switch on disabled.
   void power_on(double now_s) noexcept {
+    if (powered_) {
+      od_ = power_on_od_;
+      mode_ = 0;
+      target_torque_ = 0;
+    }
+    restart(now_s);
+  }
+
+ private:
+  /// Reset communication (and the tail of power-on): boot-up, pre-operational, switch on disabled.
+  void restart(double now_s) noexcept {
     nmt_ = NmtState::kPreOperational;
     state_ = DriveState::kNotReadyToSwitchOn;
     advance_state(controlword::kDisableVoltage);
@@ -62,6 +87,8 @@ class SimDrive {
     last_heartbeat_s_ = now_s;
     powered_ = true;
   }
+
+ public:
 
   /// Everything received since the last step answered, then the heartbeat if due.
   void step(double now_s) noexcept {
@@ -83,7 +110,10 @@ class SimDrive {
   }
   /// The torque the drive applies [‰ of rated]: the target only in operation enabled, mode 10.
   std::int16_t commanded_torque_per_mille() const noexcept {
-    if (state_ != DriveState::kOperationEnabled || mode_ != kCyclicSynchronousTorque) return 0;
+    if (nmt_ != NmtState::kOperational || state_ != DriveState::kOperationEnabled ||
+        mode_ != kCyclicSynchronousTorque) {
+      return 0;
+    }
     return target_torque_;
   }
   DriveState state() const noexcept { return state_; }
@@ -107,6 +137,14 @@ class SimDrive {
   }
 
  private:
+  /// Leaving NMT operational while enabled: disable voltage (6007h = 2).
+  void leave_operational(NmtState next) noexcept {
+    if (state_ == DriveState::kOperationEnabled || state_ == DriveState::kQuickStopActive) {
+      state_ = DriveState::kSwitchOnDisabled;
+      publish_state();
+    }
+    nmt_ = next;
+  }
   void set(std::uint16_t index, std::uint32_t v) noexcept {
     if (ObjectEntry* e = od_.find(index, 0)) e->value = v & (e->size >= 4 ? 0xFFFFFFFFU : ((1U << (8 * e->size)) - 1U));
   }
@@ -132,10 +170,14 @@ class SimDrive {
     if (id == static_cast<int>(kNmt) && f.len == 2 && (f.data[1] == 0 || f.data[1] == o_.node)) {
       switch (f.data[0]) {
         case 0x01: nmt_ = NmtState::kOperational; break;
-        case 0x02: nmt_ = NmtState::kStopped; break;
-        case 0x80: nmt_ = NmtState::kPreOperational; break;
-        case 0x81:
-        case 0x82: power_on(now_s); break;
+        case 0x02: leave_operational(NmtState::kStopped); break;
+        case 0x80: leave_operational(NmtState::kPreOperational); break;
+        case 0x81: power_on(now_s); break;
+        case 0x82: {  // reset communication: the communication objects' power-on values
+          if (ObjectEntry* hb = od_.find(0x1017, 0)) hb->value = o_.heartbeat_ms;
+          restart(now_s);
+          break;
+        }
         default: break;
       }
       return;
@@ -179,6 +221,7 @@ class SimDrive {
   can::CanBus& bus_;
   SimDriveOptions o_;
   ObjectDictionary<16> od_;
+  ObjectDictionary<16> power_on_od_;
   SdoServer<16> sdo_;
   NmtState nmt_ = NmtState::kBootUp;
   DriveState state_ = DriveState::kNotReadyToSwitchOn;
