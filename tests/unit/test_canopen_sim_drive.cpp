@@ -23,7 +23,9 @@ using can::BusStatus;
 using can::Frame;
 using canopen::DriveState;
 
-/// The master's side of one drive, made of the pieces (the master class is issue 11's next step).
+/// A minimal master made of the pieces, not DriveMaster: SimDrive is checked here on its own
+/// (DriveMaster is checked against SimDrive in test_canopen_drive_master.cpp), including what
+/// DriveMaster deliberately does not do (resetting a fault, torque sent in any state).
 struct Master {
   static constexpr int kNode = 3;
   can::LoopbackBus bus;
