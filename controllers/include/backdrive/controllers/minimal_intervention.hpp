@@ -530,8 +530,12 @@ Vector<N> limit_norm(const Vector<N>& v, double limit) noexcept {
 
 namespace backdrive::controllers {
 
-/// The minimal-intervention law on a robot (position task space of the model's
-/// dimension), 002 eq. (2)-(5), (12)-(17). Modes (002 section 3.2): while the
+/// The minimal-intervention law on a robot, 002 eq. (2)-(5), (12)-(17), for a
+/// position task of the model's dimension (1-3), or a full pose (a 6-D task,
+/// kPose: the position channel on x's first three coordinates and the
+/// orientation channel of eq. (6)-(12) on its rotation vector, each with its
+/// own reference, eq. (17) stiffness and bound; docs/controllers/
+/// minimal_intervention.md, "The full pose"). Modes (002 section 3.2): while the
 /// task presents a move (ControlInput::move, target `to`), reaching: the
 /// reference distance starts at the hand's distance when the move appears and
 /// reaches zero move_time_s later (the task's t_m; Params::move_time_s when the
