@@ -44,6 +44,16 @@ foreach(label unit sim vm perf)
     if(name STREQUAL "test_realtime_pm_qos")
       set(_serial TRUE)
     endif()
+    if(label STREQUAL "vm")
+      # A vm suite runs inside the CAN VM (tools/vm/can-vm.sh: a Debian kernel
+      # with can, can-raw, vcan; `prepare`, which tools/quickstart.sh runs,
+      # builds it). One boot per suite; the VM's own timeout is below ctest's.
+      add_test(NAME vm_${name}
+        COMMAND ${PROJECT_SOURCE_DIR}/tools/vm/can-vm.sh run --timeout 280
+                --out ${PROJECT_BINARY_DIR}/vm/${name} -- $<TARGET_FILE:${name}>)
+      set_tests_properties(vm_${name} PROPERTIES LABELS vm TIMEOUT 300)
+      continue()
+    endif()
     gtest_discover_tests(${name}
       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
       PROPERTIES LABELS ${label} RUN_SERIAL ${_serial}

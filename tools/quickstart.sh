@@ -2,7 +2,7 @@
 # backdrive quick start.
 #   tools/quickstart.sh run    install what is missing, build (release), run the demo, print its summary, draw out/demo.png
 #   tools/quickstart.sh test   install what is missing, build (release), run ctest
-#   tools/quickstart.sh deps   only install what is missing
+#   tools/quickstart.sh deps   only install what is missing (and the CAN VM's kernel, tools/vm/can-vm.sh)
 #   tools/quickstart.sh build [PRESET]   install, configure and build a preset (release|debug|asan)
 # Idempotent; works as root or through sudo. Debian 12 packages only.
 set -euo pipefail
@@ -18,6 +18,7 @@ PACKAGES=(
   libceres-dev libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev
   rt-tests liborocos-kdl-dev gnuplot-nox
+  qemu-system-x86 busybox-static cpio can-utils iproute2
 )
 
 say() { printf '[quickstart] %s\n' "$*"; }
@@ -59,10 +60,12 @@ build() {
 
 cmd=${1:-}
 case "$cmd" in
-  deps) install_deps ;;
+  deps) install_deps; tools/vm/can-vm.sh prepare ;;
   build) install_deps; build "${2:-release}" ;;
   test)
     install_deps
+    # the CAN VM of the vm-labelled tests (a Debian kernel with SocketCAN; docs/can.md)
+    tools/vm/can-vm.sh prepare
     build release
     say "running ctest (release)"
     ctest --preset release
