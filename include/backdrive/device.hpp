@@ -62,6 +62,9 @@ class Device {
   /// command of tick k acts during tick k+1 (a sampled bus); laws that pair
   /// their commands with later measurements (the passivity controller) use it.
   virtual int command_latency_ticks() const noexcept { return 1; }
+  /// Why the last step did not return kOk, in words ("node 3: heartbeat lost
+  /// (none for 50 ms)"); empty while all is well. RT-safe: a fixed buffer.
+  virtual const char* status_text() const noexcept { return ""; }
 };
 
 }  // namespace backdrive::hal

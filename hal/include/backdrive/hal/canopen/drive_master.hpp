@@ -60,7 +60,7 @@ struct DriveMasterConfig {
 
 class DriveMaster {
  public:
-  enum class Phase : std::uint8_t { kIdle, kBootUp, kConfigure, kStart, kEnable, kOperational, kFailed, kFault };
+  enum class Phase : std::uint8_t { kIdle, kBootUp, kConfigure, kStart, kEnable, kOperational, kFailed, kFault, kStopped };
 
   DriveMaster(can::CanBus& bus, const DriveMasterConfig& c) noexcept
       : bus_(bus), c_(c), sdo_(bus, c.node, c.sdo_timeout_s) {}
@@ -100,7 +100,7 @@ class DriveMaster {
       if (e->error_code != 0 && phase_ == Phase::kOperational) {
         fault(now_s, "EMCY %04Xh (error register %02Xh)", e->error_code, e->error_register);
       } else if (e->error_code != 0 && phase_ != Phase::kFailed && phase_ != Phase::kFault &&
-                 !c_.reset_faults_at_bring_up) {
+                 phase_ != Phase::kStopped && phase_ != Phase::kIdle && !c_.reset_faults_at_bring_up) {
         fail(now_s, "bring-up: EMCY %04Xh (error register %02Xh)", e->error_code, e->error_register);
       }
       return;
@@ -179,7 +179,8 @@ class DriveMaster {
       }
       case Phase::kIdle:
       case Phase::kFailed:
-      case Phase::kFault: break;
+      case Phase::kFault:
+      case Phase::kStopped: break;
     }
   }
 
@@ -187,7 +188,7 @@ class DriveMaster {
   /// only while operational. Before the bring-up reaches enable, nothing is sent.
   can::BusStatus write_cycle(std::int16_t torque_per_mille) noexcept {
     if (phase_ != Phase::kEnable && phase_ != Phase::kOperational && phase_ != Phase::kFailed &&
-        phase_ != Phase::kFault) {
+        phase_ != Phase::kFault && phase_ != Phase::kStopped) {
       return can::BusStatus::kOk;
     }
     std::uint16_t cw = command_torque_off();
@@ -203,6 +204,16 @@ class DriveMaster {
                                static_cast<std::uint8_t>(static_cast<std::uint16_t>(t)),
                                static_cast<std::uint8_t>(static_cast<std::uint16_t>(t) >> 8)};
     return bus_.send(can::make_frame(kRpdoBase[0] + static_cast<std::uint32_t>(c_.node), d, 4));
+  }
+
+  /// The master stops the drive (a normal shutdown, or another drive failed):
+  /// disable voltage now and in every later cycle, no torque. `why` becomes the
+  /// text unless the drive already has one of its own. begin() starts afresh.
+  void stop(double now_s, const char* why) noexcept {
+    if (phase_ == Phase::kIdle) return;
+    if (text_[0] == '\0' && why != nullptr) say("%s", why);
+    enter(Phase::kStopped, now_s);
+    (void)write_cycle(0);
   }
 
   Phase phase() const noexcept { return phase_; }

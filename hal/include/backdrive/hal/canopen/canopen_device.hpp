@@ -1,0 +1,258 @@
+#pragma once
+// The robot's device on a CANopen bus (issue 11): one DriveMaster per joint
+// behind the core Device interface, so the one tick drives a real robot
+// exactly as it drives the simulated one.
+//
+//   construct   the `hal:` section's drives must match the robot's joints, and
+//               the cyclic frames must fit the cycle (the bus-load check,
+//               with the numbers in the error)
+//   activate()  the bring-up of every drive at once (drive_master.hpp),
+//               paced by the cycle: RPDOs and a SYNC each cycle. It ends when
+//               every drive is operation enabled, or fails on the first drive
+//               that fails, stops every other one (disable voltage) and says
+//               which drive, which step and why (status_text()).
+//   read()      every frame waiting, offered to every drive; the timeouts; the
+//               joints' position and velocity from the TPDOs, scaled by the
+//               yaml. A drive's fault (a lost heartbeat, an EMCY, a lost PDO,
+//               a drive that left operation enabled) or a bus error is kError
+//               on the tick it is seen, with its text; it stays kError.
+//   write()     each drive's RPDO1 (controlword and target torque, ‰ of
+//               rated, from the joint torque by the yaml's scaling), then SYNC:
+//               the drives apply the torque and answer with their TPDOs,
+//               which the next read() takes (one tick of command latency).
+//   deactivate() disable voltage to every drive, a SYNC, and NMT
+//               pre-operational (which disables them too, 6007h).
+//
+// read and write are noexcept, allocation-free and lock-free; their only I/O
+// is the bus's. The clock is an interface so that the unit tests can run
+// the simulated drives as time passes (a test's clock steps them).
+
+#include "backdrive/config/error.hpp"
+#include "backdrive/device.hpp"
+#include "backdrive/hal/can/bus_load.hpp"
+#include "backdrive/hal/can/can_bus.hpp"
+#include "backdrive/hal/canopen/can_hal_config.hpp"
+#include "backdrive/hal/canopen/cia301.hpp"
+#include "backdrive/hal/canopen/drive_master.hpp"
+
+#include <time.h>
+
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace backdrive::hal::canopen {
+
+/// Time for the CAN device: monotonic seconds, and a wait (bring-up only).
+class CanClock {
+ public:
+  virtual ~CanClock() = default;
+  virtual double now_s() noexcept = 0;
+  /// Outside the loop: let `seconds` pass.
+  virtual void wait_s(double seconds) noexcept = 0;
+};
+
+/// CLOCK_MONOTONIC.
+class MonotonicCanClock final : public CanClock {
+ public:
+  double now_s() noexcept override {
+    ::timespec ts{};
+    ::clock_gettime(CLOCK_MONOTONIC, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+  }
+  void wait_s(double seconds) noexcept override {
+    if (!(seconds > 0.0)) return;
+    ::timespec ts{};
+    ts.tv_sec = static_cast<time_t>(seconds);
+    ts.tv_nsec = static_cast<long>((seconds - static_cast<double>(ts.tv_sec)) * 1e9);
+    while (::nanosleep(&ts, &ts) != 0) {
+    }
+  }
+};
+
+/// The frames one control cycle puts on the bus for `drives` drives: a SYNC,
+/// each drive's RPDO1 (4 bytes), TPDO1 (8) and TPDO2 (4), and the worst
+/// cycle's heartbeats (every drive's in the same cycle, 1 byte each).
+inline can::CycleTraffic cyclic_traffic(int drives) noexcept {
+  can::CycleTraffic t;
+  t.frames[0] += 1;
+  t.frames[4] += 2 * drives;
+  t.frames[8] += drives;
+  t.frames[1] += drives;
+  return t;
+}
+
+template <int Dof, int TaskDim>
+class CanopenDevice final : public Device<Dof, TaskDim> {
+ public:
+  using MeasurementT = Measurement<Dof, TaskDim>;
+  using CommandT = Command<Dof>;
+
+  /// Throws ConfigError when the drives do not match the joints or the cycle's frames do not fit the bus.
+  CanopenDevice(can::CanBus& bus, const CanHalConfig& config, double cycle_s, CanClock& clock)
+      : bus_(bus), cfg_(config), cycle_s_(cycle_s), clock_(clock) {
+    if (static_cast<int>(cfg_.drives.size()) != Dof) {
+      throw ConfigError(cfg_.file, "hal.drives",
+                        "gives " + std::to_string(cfg_.drives.size()) + " drives; the robot has " +
+                            std::to_string(Dof) + " joints (one drive per joint, in joint order)");
+    }
+    if (!(cycle_s_ > 0.0)) throw ConfigError(cfg_.file, "loop.rate_hz", "the control cycle must be > 0 s");
+    load_ = can::cycle_load(cyclic_traffic(Dof), cfg_.bitrate, cycle_s_, cfg_.max_bus_load);
+    if (!load_.fits) {
+      char msg[512];
+      std::snprintf(msg, sizeof msg,
+                    "%d drives at %.0f Hz on one classic bus at %.0f kbit/s: the cyclic frames take %.0f us of "
+                    "each %.0f us cycle in the worst case (%.0f %%, %.0f us without stuffing), above max_bus_load "
+                    "%.0f %%. Options: a lower loop rate, CAN FD, the drives on two buses, or fewer frames per cycle "
+                    "(docs/can.md, Bus load)",
+                    Dof, 1.0 / cycle_s_, cfg_.bitrate / 1e3, 1e6 * load_.worst_case_s, 1e6 * cycle_s_,
+                    100.0 * load_.worst_case_fraction, 1e6 * load_.nominal_s, 100.0 * cfg_.max_bus_load);
+      throw ConfigError(cfg_.file, "hal.drives", msg);
+    }
+    for (const DriveScaling& d : cfg_.drives) {
+      DriveMasterConfig m;
+      m.node = d.node;
+      m.sdo_timeout_s = cfg_.sdo_timeout_s;
+      m.bootup_timeout_s = cfg_.bootup_timeout_s;
+      m.enable_timeout_s = cfg_.enable_timeout_s;
+      m.heartbeat_ms = cfg_.heartbeat_ms;
+      m.heartbeat_timeout_s = cfg_.heartbeat_timeout_s;
+      m.pdo_timeout_s = cfg_.pdo_timeout_s;
+      m.max_torque_per_mille = d.max_torque_per_mille;
+      m.reset_faults_at_bring_up = cfg_.reset_faults_at_bring_up;
+      drives_.push_back(std::make_unique<DriveMaster>(bus_, m));
+    }
+  }
+
+  Status configure() override { return Status::kOk; }
+
+  Status activate() override {
+    text_[0] = '\0';
+    active_ = false;
+    const double t0 = clock_.now_s();
+    for (auto& d : drives_) d->begin(t0);
+    // Every step's own timeout ends the bring-up well before this bound; it guards the loop itself.
+    const double bound_s = cfg_.bootup_timeout_s + 8.0 * cfg_.sdo_timeout_s + 1.0 + cfg_.enable_timeout_s + 1.0;
+    for (;;) {
+      const double now = clock_.now_s();
+      if (drain(now) != can::BusStatus::kOk) {
+        stop_all(now, "stopped: the bus failed during bring-up");
+        set_text("CANopen bring-up: the bus failed (%s); every drive is told to disable", interface_state());
+        return Status::kError;
+      }
+      int ready = 0;
+      for (auto& d : drives_) {
+        d->poll(now);
+        if (d->phase() == DriveMaster::Phase::kFailed || d->phase() == DriveMaster::Phase::kFault) {
+          set_text("CANopen bring-up failed: %s; every drive is told to disable", d->text());
+          stop_all(now, "stopped: another drive failed its bring-up");
+          return Status::kError;
+        }
+        if (d->operational()) ++ready;
+      }
+      if (ready == Dof) {
+        active_ = true;
+        return Status::kOk;
+      }
+      if (now - t0 > bound_s) {
+        stop_all(now, "stopped: the bring-up ran out of time");
+        set_text("CANopen bring-up did not finish within %.1f s; every drive is told to disable", bound_s);
+        return Status::kError;
+      }
+      for (auto& d : drives_) (void)d->write_cycle(0);
+      (void)bus_.send(sync_frame());
+      clock_.wait_s(cycle_s_);
+    }
+  }
+
+  Status deactivate() override {
+    const double now = clock_.now_s();
+    stop_all(now, "stopped: the device was deactivated");
+    (void)bus_.send(sync_frame());
+    for (auto& d : drives_) (void)bus_.send(nmt_frame(NmtCommand::kEnterPreOperational, d->node()));
+    active_ = false;
+    return Status::kOk;
+  }
+
+  Status read(MeasurementT& out) noexcept override {
+    const double now = clock_.now_s();
+    out.device_time_ns = static_cast<std::int64_t>(now * 1e9);
+    if (drain(now) != can::BusStatus::kOk && text_[0] == '\0') {
+      set_text("CAN bus error (%s)", interface_state());
+    }
+    for (int i = 0; i < Dof; ++i) {
+      DriveMaster& d = *drives_[static_cast<std::size_t>(i)];
+      d.poll(now);
+      if (!d.operational() && text_[0] == '\0' && active_) set_text("%s", d.text()[0] != '\0' ? d.text() : "a drive is not operational");
+      const DriveScaling& s = cfg_.drives[static_cast<std::size_t>(i)];
+      out.joint_position[i] = s.joint_position(d.position());
+      out.joint_velocity[i] = s.joint_velocity(d.velocity());
+      out.motor_torque[i] = s.joint_effort(static_cast<double>(d.torque_actual()));
+    }
+    out.has_joint_velocity = true;
+    out.has_force = false;
+    return (active_ && text_[0] == '\0') ? Status::kOk : Status::kError;
+  }
+
+  Status write(const CommandT& cmd) noexcept override {
+    if (!active_) return Status::kOk;  // not active: nothing is sent, the drives stay disabled
+    bool ok = true;
+    for (int i = 0; i < Dof; ++i) {
+      const std::int16_t pm = cfg_.drives[static_cast<std::size_t>(i)].per_mille(cmd.joint_torque[i]);
+      ok = drives_[static_cast<std::size_t>(i)]->write_cycle(pm) == can::BusStatus::kOk && ok;
+    }
+    ok = bus_.send(sync_frame()) == can::BusStatus::kOk && ok;
+    if (!ok) ++send_failures_;
+    return ok ? Status::kOk : Status::kError;
+  }
+
+  bool active() const noexcept override { return active_; }
+  const char* status_text() const noexcept override { return text_; }
+
+  /// The cycle's frames on the bus (the bus-load check's numbers).
+  const can::CycleLoad& bus_load() const noexcept { return load_; }
+  const DriveMaster& drive(int joint) const noexcept { return *drives_[static_cast<std::size_t>(joint)]; }
+  /// Frames received that no drive's master took (another node's, or garbage).
+  std::uint64_t frames_received() const noexcept { return frames_received_; }
+  /// write() calls in which a frame could not be sent (a full transmit queue or a bus error).
+  std::uint64_t send_failures() const noexcept { return send_failures_; }
+
+ private:
+  // Everything waiting on the bus, offered to every drive (each ignores the others' frames).
+  can::BusStatus drain(double now) noexcept {
+    can::Frame f{};
+    for (int n = 0; n < kMaxFramesPerDrain; ++n) {
+      const can::BusStatus s = bus_.receive(f);
+      if (s == can::BusStatus::kEmpty) return can::BusStatus::kOk;
+      if (s != can::BusStatus::kOk) return s;
+      ++frames_received_;
+      for (auto& d : drives_) d->on_frame(f, now);
+    }
+    return can::BusStatus::kOk;  // the rest waits for the next tick
+  }
+  void stop_all(double now, const char* why) noexcept {
+    for (auto& d : drives_) d->stop(now, why);
+  }
+  const char* interface_state() const noexcept { return cfg_.can_interface.c_str(); }
+  template <class... A>
+  void set_text(const char* fmt, A... args) noexcept {
+    std::snprintf(text_, sizeof text_, fmt, args...);
+  }
+
+  // A flood (cangen) cannot hold a tick: at most this many frames are taken per read.
+  static constexpr int kMaxFramesPerDrain = 256;
+
+  can::CanBus& bus_;
+  CanHalConfig cfg_;
+  double cycle_s_;
+  CanClock& clock_;
+  can::CycleLoad load_;
+  std::vector<std::unique_ptr<DriveMaster>> drives_;
+  bool active_ = false;
+  std::uint64_t frames_received_ = 0, send_failures_ = 0;
+  char text_[256] = {};
+};
+
+}  // namespace backdrive::hal::canopen
