@@ -151,3 +151,17 @@ controller:
     workspace_damping: 50
     workspace_fault_depth: 0.01
     max_missed_ticks: 10      # 10 ms without a tick (the drive holds the last torque): a stall; fewer are resumed
+
+# The robot's drives on a CANopen bus (--hal socketcan, backdrive-simdrive; docs/can.md).
+# MIT-MANUS is direct drive: one motor revolution is one joint revolution. The
+# scaling below is a laboratory's example (a 2^20-count absolute encoder, a
+# motor rated at the 14 N·m peak of robot.peak_torque); put in your drives' own.
+hal:
+  can_interface: can0
+  bitrate: 1000000
+  heartbeat_ms: 20
+  heartbeat_timeout_s: 0.05
+  pdo_timeout_s: 0.01
+  drives:
+    - {node: 1, counts_per_rev: 1048576, gear_ratio: 1, rated_torque_Nm: 14, max_torque_per_mille: 1000}
+    - {node: 2, counts_per_rev: 1048576, gear_ratio: 1, rated_torque_Nm: 14, max_torque_per_mille: 1000}

@@ -51,7 +51,8 @@ foreach(label unit sim vm perf)
       add_test(NAME vm_${name}
         COMMAND ${PROJECT_SOURCE_DIR}/tools/vm/can-vm.sh run --timeout 280
                 --out ${PROJECT_BINARY_DIR}/vm/${name} -- $<TARGET_FILE:${name}>)
-      set_tests_properties(vm_${name} PROPERTIES LABELS vm TIMEOUT 300)
+      # Alone: the VM emulates its CPU, and its 1 kHz loop needs both cores.
+      set_tests_properties(vm_${name} PROPERTIES LABELS vm TIMEOUT 300 RUN_SERIAL TRUE)
       continue()
     endif()
     gtest_discover_tests(${name}

@@ -277,6 +277,16 @@ TEST(CanopenDevice, ADriveAbsentFromTheBusFailsTheBringUpAtItsBootUp) {
   EXPECT_EQ(w.torque_while_disabled, 0);
 }
 
+TEST(CanopenDevice, APauseInTheSyncsBeforeTheFirstTickIsNotALostDrive) {
+  // The loop starts its thread, locks memory and so on between activate() and the
+  // first tick: no SYNC is sent, so no TPDO is owed (seen on the VM's real stack).
+  Rig r;
+  ASSERT_EQ(r.device->activate(), hal::Status::kOk) << r.device->status_text();
+  r.world.wait_s(0.03);  // the drives' heartbeats go on (period 20 ms, consumer 50 ms)
+  EXPECT_EQ(r.tick(Vector<2>::Zero()), hal::Status::kOk) << r.device->status_text();
+  for (int k = 0; k < 20; ++k) ASSERT_EQ(r.tick(Vector<2>::Zero()), hal::Status::kOk) << r.device->status_text();
+}
+
 TEST(CanopenDevice, FaultsInOperationAreAnErrorOnTheTickTheyAreSeen) {
   {  // a heartbeat that stops: within the consumer time (50 ms) plus one tick
     Rig r;

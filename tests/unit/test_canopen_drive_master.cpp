@@ -56,6 +56,7 @@ struct Rig {
   void cycle(std::int16_t torque) {
     now += 0.001;
     (void)port.send(canopen::sync_frame());
+    master.note_sync(now);
     drive.step(now);
     can::Frame f{};
     while (port.receive(f) == can::BusStatus::kOk) master.on_frame(f, now);

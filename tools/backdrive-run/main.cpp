@@ -1,6 +1,6 @@
 // backdrive-run: the 1 kHz control executable.
 //
-//   backdrive-run --config robots/manus.yaml [--hal sim] [--controller NAME]
+//   backdrive-run --config robots/manus.yaml [--hal sim|socketcan [--can-interface IFACE]] [--controller NAME]
 //                 [--task NAME] [--duration S] [--fast] [--seed N] [--log FILE]
 //                 [--lcm-url URL] [--channel-prefix P] [--json]
 //   backdrive-run --task therapy --patient FILE [--games N] [--report FILE.png|.svg] ...
@@ -29,7 +29,9 @@
 #include "backdrive/config/error.hpp"
 #include "backdrive/controllers/laws.hpp"
 #include "backdrive/faults.hpp"
+#include "backdrive/hal/canopen/canopen_device.hpp"
 #include "backdrive/hal/sim/sim_factory.hpp"
+#include "backdrive/hal/socketcan/socketcan_bus.hpp"
 #include "backdrive/robots/load.hpp"
 #include "backdrive/robots/robots.hpp"
 #include "backdrive/runtime/control_loop.hpp"
@@ -62,6 +64,7 @@ struct CliOptions {
   std::string config;
   bool config_given = false;
   std::string hal = "sim";
+  std::string can_interface;
   std::string controller;
   std::string task;
   double duration_s = 30.0;
@@ -107,6 +110,7 @@ json fault_names(std::uint32_t bits) {
 struct Setup {
   fs::path config;
   backdrive::runtime::RobotFile file;
+  backdrive::hal::canopen::CanHalConfig can;  // --hal socketcan
   std::string controller_name;
   // --task therapy
   fs::path patient;
@@ -196,13 +200,10 @@ class TherapySession {
   Task& task_;
 };
 
-template <backdrive::RobotModel M>
-int run_robot(const M& model, Setup& s, const CliOptions& cli) {
+template <backdrive::RobotModel M, class DeviceT>
+int run_on(const M& model, Setup& s, const CliOptions& cli, DeviceT& device_ref, std::int64_t wall0) {
   using namespace backdrive;
-  const std::int64_t wall0 = runtime::monotonic_ns();
-
-  // --- build and check everything that can fail, still before any torque
-  auto device = hal::sim::make_sim_device(model, s.file.sim);
+  DeviceT* device = &device_ref;
   auto stages = runtime::make_stages(model, s.file, s.controller_name, device->command_latency_ticks());
   runtime::ControlLoop<M> loop(model, s.file.loop);
   stages.attach(loop);  // the task stage and the safety supervisor (controller.safety)
@@ -291,6 +292,8 @@ int run_robot(const M& model, Setup& s, const CliOptions& cli) {
               : loop.run(*device, *stages.law);
   publisher.stop();
   const double wall_s = static_cast<double>(runtime::monotonic_ns() - wall0) * 1e-9;
+  const std::string device_text = device->status_text();
+  if (!device_text.empty()) std::fprintf(stderr, "backdrive-run: device (--hal %s): %s\n", cli.hal.c_str(), device_text.c_str());
 
   const auto& st = loop.statistics();
   const bool fast = lo.clock == runtime::ClockMode::kFast;
@@ -327,7 +330,17 @@ int run_robot(const M& model, Setup& s, const CliOptions& cli) {
       {"task", s.file.task.name},
       {"seed", sim.seed},
       {"log", cli.log},
+      {"hal", cli.hal},
+      {"device_status", device_text},
   };
+  if constexpr (requires { device->frames_received(); }) {  // --hal socketcan: the bus as the device saw it
+    const auto& c = device->bus().counters();
+    out["can"] = {{"frames_received", device->frames_received()}, {"foreign_frames", device->foreign_frames()},
+                  {"send_failures", device->send_failures()},
+                  {"sent", c.sent}, {"received", c.received}, {"tx_dropped", c.tx_dropped},
+                  {"rx_dropped", c.rx_dropped}, {"error_frames", c.error_frames},
+                  {"bus_load_worst_case", device->bus_load().worst_case_fraction}};
+  }
   if (therapy) {
     const int index = therapy->index();
     fs::path report = s.report;
@@ -371,6 +384,30 @@ int run_robot(const M& model, Setup& s, const CliOptions& cli) {
   return result.exit_status();
 }
 
+/// The device --hal names, built and checked before any torque, then the run on it.
+template <backdrive::RobotModel M>
+int run_robot(const M& model, Setup& s, const CliOptions& cli) {
+  using namespace backdrive;
+  const std::int64_t wall0 = runtime::monotonic_ns();
+  if (cli.hal == "socketcan") {
+    const std::string iface = cli.can_interface.empty() ? s.can.can_interface : cli.can_interface;
+    hal::can::SocketCanBus bus(iface);  // throws CanOpenError with what to do
+    hal::canopen::MonotonicCanClock clock;
+    hal::canopen::CanopenDevice<M::kDof, M::kTaskDim> device(bus, s.can, 1.0 / s.file.loop.rate_hz, clock);
+    if (!cli.json) {
+      const auto& l = device.bus_load();
+      std::printf("backdrive-run: CAN %s: %zu drives, bus load %.0f %% of each cycle worst case (%.0f %% without "
+                  "stuffing; max_bus_load %.0f %%)\n",
+                  iface.c_str(), s.can.drives.size(), 100.0 * l.worst_case_fraction,
+                  100.0 * l.nominal_s * s.file.loop.rate_hz, 100.0 * s.can.max_bus_load);
+      std::fflush(stdout);
+    }
+    return run_on(model, s, cli, device, wall0);
+  }
+  auto device = hal::sim::make_sim_device(model, s.file.sim);
+  return run_on(model, s, cli, *device, wall0);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -379,7 +416,11 @@ int main(int argc, char** argv) {
                "Without options: the demo (simulated MIT-MANUS, simple impedance, simulated patient, clock task)."};
   CliOptions cli;
   auto* config_opt = app.add_option("--config", cli.config, "robot yaml (default: robots/manus.yaml)");
-  app.add_option("--hal", cli.hal, "device: sim (the simulated plant of the yaml's sim: section)")->capture_default_str();
+  app.add_option("--hal", cli.hal,
+                 "device: sim (the simulated plant of the yaml's sim: section) or socketcan (CANopen drives on a "
+                 "SocketCAN interface, the yaml's hal: section; docs/can.md)")
+      ->capture_default_str();
+  app.add_option("--can-interface", cli.can_interface, "--hal socketcan: the interface (default: hal.can_interface)");
   app.add_option("--controller", cli.controller,
                  "interaction law (default: the yaml's controller.name; known: " + controllers::law_name_list() + ")");
   app.add_option("--task", cli.task,
@@ -415,8 +456,18 @@ int main(int argc, char** argv) {
     s.config = cli.config_given ? fs::path(cli.config) : default_config();
     if (!fs::exists(s.config)) throw ConfigError(s.config.string(), "(file)", "does not exist");
     if (!fs::is_regular_file(s.config)) throw ConfigError(s.config.string(), "(file)", "is not a regular file");
-    if (cli.hal != "sim") {
-      throw ConfigError("(command line)", "--hal", "unknown HAL '" + cli.hal + "' (known: sim)");
+    if (cli.hal != "sim" && cli.hal != "socketcan") {
+      throw ConfigError("(command line)", "--hal", "unknown HAL '" + cli.hal + "' (known: sim, socketcan)");
+    }
+    if (cli.hal != "socketcan" && !cli.can_interface.empty()) {
+      throw ConfigError("(command line)", "--can-interface", "belongs to --hal socketcan");
+    }
+    if (cli.hal == "socketcan") {
+      if (cli.fast) throw ConfigError("(command line)", "--fast", "a real bus runs in real time: --hal socketcan takes no --fast");
+      s.can = hal::canopen::load_can_hal_config(s.config);
+      if (!s.can.present) {
+        throw ConfigError(s.config.string(), "hal", "missing: --hal socketcan needs the drives' node ids and scaling (docs/can.md)");
+      }
     }
     if (!(cli.duration_s >= 0.0)) {
       throw ConfigError("(command line)", "--duration", "must be >= 0 s (0: until Ctrl-C)");

@@ -168,6 +168,7 @@ class Tick {
     task_started_ = false;
     law_running_ = false;
     seen_faults_ = kFaultNone;
+    device_text_ = nullptr;
     in_ = Input{};
     out_ = Output{};
     meas_ = MeasurementT{};
@@ -181,6 +182,7 @@ class Tick {
     // --- read
     rep.read_status = device.read(meas_);
     const bool read_ok = rep.read_status == hal::Status::kOk;
+    if (!read_ok) device_text_ = device.status_text();  // the device's own words, for the fault event
     // --- estimate (a failed read leaves the last estimate; the safety stage then cuts the torque)
     in_.time_s = clock.time_s;
     in_.period = Seconds(clock.period_s);
@@ -283,7 +285,11 @@ class Tick {
     if (new_faults != 0U) {
       seen_faults_ |= new_faults;
       char names[96];
-      format_fault_names(new_faults, names, sizeof names);
+      const std::size_t n = format_fault_names(new_faults, names, sizeof names);
+      // A device fault says why in the device's words ("device: node 2: heartbeat lost ...").
+      if ((new_faults & kFaultDevice) != 0U && device_text_ != nullptr && device_text_[0] != '\0' && n + 2 < sizeof names) {
+        std::snprintf(names + n, sizeof names - n, ": %s", device_text_);
+      }
       sink_->event(telemetry::EventType::kFault, static_cast<std::int32_t>(new_faults), names, clock.time_s, clock.utime);
     }
     if (safety_ != nullptr) {
@@ -357,6 +363,7 @@ class Tick {
   bool task_started_ = false;
   bool law_running_ = false;
   std::uint32_t seen_faults_ = kFaultNone;
+  const char* device_text_ = nullptr;  // the device's status_text() after a failed read (its own buffer)
   Input in_{};
   Output out_{};
   MeasurementT meas_{};

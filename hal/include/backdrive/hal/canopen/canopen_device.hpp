@@ -162,7 +162,7 @@ class CanopenDevice final : public Device<Dof, TaskDim> {
         return Status::kError;
       }
       for (auto& d : drives_) (void)d->write_cycle(0);
-      (void)bus_.send(sync_frame());
+      send_sync(now);
       clock_.wait_s(cycle_s_);
     }
   }
@@ -203,7 +203,7 @@ class CanopenDevice final : public Device<Dof, TaskDim> {
       const std::int16_t pm = cfg_.drives[static_cast<std::size_t>(i)].per_mille(cmd.joint_torque[i]);
       ok = drives_[static_cast<std::size_t>(i)]->write_cycle(pm) == can::BusStatus::kOk && ok;
     }
-    ok = bus_.send(sync_frame()) == can::BusStatus::kOk && ok;
+    ok = send_sync(clock_.now_s()) && ok;
     if (!ok) ++send_failures_;
     return ok ? Status::kOk : Status::kError;
   }
@@ -214,8 +214,11 @@ class CanopenDevice final : public Device<Dof, TaskDim> {
   /// The cycle's frames on the bus (the bus-load check's numbers).
   const can::CycleLoad& bus_load() const noexcept { return load_; }
   const DriveMaster& drive(int joint) const noexcept { return *drives_[static_cast<std::size_t>(joint)]; }
-  /// Frames received that no drive's master took (another node's, or garbage).
+  const can::CanBus& bus() const noexcept { return bus_; }
+  /// Frames received.
   std::uint64_t frames_received() const noexcept { return frames_received_; }
+  /// Frames received that no drive's master took (another node's, or garbage): counted, ignored.
+  std::uint64_t foreign_frames() const noexcept { return foreign_frames_; }
   /// write() calls in which a frame could not be sent (a full transmit queue or a bus error).
   std::uint64_t send_failures() const noexcept { return send_failures_; }
 
@@ -228,9 +231,19 @@ class CanopenDevice final : public Device<Dof, TaskDim> {
       if (s == can::BusStatus::kEmpty) return can::BusStatus::kOk;
       if (s != can::BusStatus::kOk) return s;
       ++frames_received_;
-      for (auto& d : drives_) d->on_frame(f, now);
+      bool claimed = false;
+      for (auto& d : drives_) claimed = d->on_frame(f, now) || claimed;
+      if (!claimed) ++foreign_frames_;
     }
     return can::BusStatus::kOk;  // the rest waits for the next tick
+  }
+  // SYNC: the drives apply their RPDOs and each owes a TPDO1.
+  bool send_sync(double now) noexcept {
+    const bool sent = bus_.send(sync_frame()) == can::BusStatus::kOk;
+    if (sent) {
+      for (auto& d : drives_) d->note_sync(now);
+    }
+    return sent;
   }
   void stop_all(double now, const char* why) noexcept {
     for (auto& d : drives_) d->stop(now, why);
@@ -251,7 +264,7 @@ class CanopenDevice final : public Device<Dof, TaskDim> {
   can::CycleLoad load_;
   std::vector<std::unique_ptr<DriveMaster>> drives_;
   bool active_ = false;
-  std::uint64_t frames_received_ = 0, send_failures_ = 0;
+  std::uint64_t frames_received_ = 0, foreign_frames_ = 0, send_failures_ = 0;
   char text_[256] = {};
 };
 

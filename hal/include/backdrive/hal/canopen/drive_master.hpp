@@ -25,7 +25,8 @@
 // target torque in ‰ of rated, clamped to ±max_torque_per_mille); the TPDOs
 // give statusword, position, velocity and torque. A fault (text() says
 // which): a lost heartbeat; a heartbeat that is not operational (the drive
-// was stopped or reset: its boot-up); no TPDO1 for pdo_timeout_s; an EMCY; a
+// was stopped or reset: its boot-up); no TPDO1 within pdo_timeout_s of a SYNC
+// (note_sync() tells the master of each SYNC it sent); an EMCY; a
 // drive that leaves operation enabled. The torque sent is then zero and the
 // command is disable voltage.
 //
@@ -75,6 +76,7 @@ class DriveMaster {
     transfer_open_ = false;
     booted_ = false;
     have_status_ = false;
+    sync_owed_ = false;
     statusword_ = 0;
     last_cw_ = 0;
     last_state_ = DriveState::kUnknown;
@@ -88,12 +90,13 @@ class DriveMaster {
   }
 
   /// A frame from the bus (every frame may be offered: foreign ones are ignored).
-  void on_frame(const can::Frame& f, double now_s) noexcept {
-    if (sdo_.on_frame(f)) return;
+  /// True when it was this drive's (its SDO answer, heartbeat, EMCY or TPDO).
+  bool on_frame(const can::Frame& f, double now_s) noexcept {
+    if (sdo_.on_frame(f)) return true;
     if (const auto hb = decode_heartbeat(f); hb && hb->node == c_.node) {
       heartbeat_.on_frame(f, now_s);
       if (hb->state == NmtState::kBootUp) booted_ = true;
-      return;
+      return true;
     }
     if (const auto e = decode_emcy(f); e && e->node == c_.node) {
       emcy_ = e;
@@ -103,7 +106,7 @@ class DriveMaster {
                  phase_ != Phase::kStopped && phase_ != Phase::kIdle && !c_.reset_faults_at_bring_up) {
         fail(now_s, "bring-up: EMCY %04Xh (error register %02Xh)", e->error_code, e->error_register);
       }
-      return;
+      return true;
     }
     const int id = can::standard_id(f);
     const bool cyclic = phase_ == Phase::kEnable || phase_ == Phase::kOperational;  // PDOs of this bring-up only
@@ -113,9 +116,14 @@ class DriveMaster {
       torque_ = static_cast<std::int16_t>(f.data[6] | (f.data[7] << 8));
       have_status_ = true;
       last_status_s_ = now_s;
-    } else if (cyclic && id == static_cast<int>(kTpdoBase[1]) + c_.node && f.len == 4) {
-      velocity_ = static_cast<std::int32_t>(le32(f.data));
+      sync_owed_ = false;
+      return true;
     }
+    if (cyclic && id == static_cast<int>(kTpdoBase[1]) + c_.node && f.len == 4) {
+      velocity_ = static_cast<std::int32_t>(le32(f.data));
+      return true;
+    }
+    return false;
   }
 
   /// Timeouts and the next bring-up step; call every cycle.
@@ -169,8 +177,8 @@ class DriveMaster {
         } else if (!nmt || *nmt != NmtState::kOperational) {
           fault(now_s, "the drive is no longer NMT operational (heartbeat state %02Xh: stopped or reset)",
                 nmt ? static_cast<unsigned>(*nmt) : 0U);
-        } else if (now_s - last_status_s_ > c_.pdo_timeout_s) {
-          fault(now_s, "no status PDO (TPDO1) for %d ms", ms(c_.pdo_timeout_s));
+        } else if (sync_owed_ && now_s - sync_owed_since_s_ > c_.pdo_timeout_s) {
+          fault(now_s, "no status PDO (TPDO1) for %d ms after a SYNC", ms(c_.pdo_timeout_s));
         } else if (drive_state(statusword_) != DriveState::kOperationEnabled) {
           fault(now_s, "the drive left operation enabled: '%s' (statusword %04Xh)", to_string(drive_state(statusword_)),
                 statusword_);
@@ -214,6 +222,16 @@ class DriveMaster {
     if (text_[0] == '\0' && why != nullptr) say("%s", why);
     enter(Phase::kStopped, now_s);
     (void)write_cycle(0);
+  }
+
+  /// The master sent a SYNC at now_s: a TPDO1 is owed. The PDO timeout runs from
+  /// the oldest SYNC not yet answered, so a pause in the SYNCs (the loop starting)
+  /// is not a lost drive.
+  void note_sync(double now_s) noexcept {
+    if (!sync_owed_) {
+      sync_owed_ = true;
+      sync_owed_since_s_ = now_s;
+    }
   }
 
   Phase phase() const noexcept { return phase_; }
@@ -320,6 +338,8 @@ class DriveMaster {
   HeartbeatMonitor heartbeat_;
   Phase phase_ = Phase::kIdle;
   double phase_start_s_ = 0.0, state_since_s_ = 0.0, enable_start_s_ = 0.0, last_status_s_ = 0.0;
+  double sync_owed_since_s_ = 0.0;
+  bool sync_owed_ = false;  // a SYNC was sent and no TPDO1 has answered it yet
   int config_step_ = 0;
   bool transfer_open_ = false;
   bool booted_ = false;

@@ -117,6 +117,8 @@ class SimDrive {
     return target_torque_;
   }
   DriveState state() const noexcept { return state_; }
+  /// SYNCs answered (with TPDOs) since power-on; the plant advances one cycle per SYNC.
+  std::uint64_t syncs() const noexcept { return syncs_; }
   NmtState nmt() const noexcept { return nmt_; }
   ObjectDictionary<16>& dictionary() noexcept { return od_; }
 
@@ -124,6 +126,8 @@ class SimDrive {
   void set_heartbeat_silent(bool silent) noexcept { heartbeat_silent_ = silent; }
   /// A drive that stays in switch on disabled whatever it is told (a bring-up must fail on it).
   void set_refuse_enable(bool refuse) noexcept { refuse_enable_ = refuse; }
+  /// TPDOs no longer answer SYNC (a drive whose PDOs are lost; its heartbeat goes on).
+  void set_pdos_silent(bool silent) noexcept { pdos_silent_ = silent; }
   /// A fault: fault reaction, then fault; EMCY with `emcy_code` (error register bit 0, generic).
   void raise_fault(std::uint16_t emcy_code) noexcept {
     state_ = DriveState::kFaultReactionActive;
@@ -203,6 +207,7 @@ class SimDrive {
       return;
     }
     if (id == static_cast<int>(kSync)) {
+      ++syncs_;
       if (state_ == DriveState::kFaultReactionActive) advance_state(last_cw_);  // 14: to fault
       const std::uint32_t sw = od_.value(kStatuswordIndex, 0).value_or(0);
       const std::uint32_t pos = od_.value(0x6064, 0).value_or(0), vel = od_.value(0x606C, 0).value_or(0);
@@ -213,6 +218,7 @@ class SimDrive {
                                   static_cast<std::uint8_t>(tq), static_cast<std::uint8_t>(tq >> 8)};
       const std::uint8_t t2[4] = {static_cast<std::uint8_t>(vel), static_cast<std::uint8_t>(vel >> 8),
                                   static_cast<std::uint8_t>(vel >> 16), static_cast<std::uint8_t>(vel >> 24)};
+      if (pdos_silent_) return;
       (void)bus_.send(can::make_frame(kTpdoBase[0] + static_cast<std::uint32_t>(o_.node), t1, 8));
       (void)bus_.send(can::make_frame(kTpdoBase[1] + static_cast<std::uint32_t>(o_.node), t2, 4));
     }
@@ -233,6 +239,8 @@ class SimDrive {
   bool heartbeat_silent_ = false;
   bool refuse_enable_ = false;
   bool fault_pending_emcy_reset_ = false;
+  std::uint64_t syncs_ = 0;
+  bool pdos_silent_ = false;
 };
 
 }  // namespace backdrive::hal::canopen
