@@ -198,6 +198,7 @@ int run(const M& model, const Cli& cli, const backdrive::runtime::RobotFile& fil
               {"sync_period_mean_ms", periods > 0 ? 1e3 * sum_p / static_cast<double>(periods) : 0.0},
               {"sync_period_min_ms", periods > 0 ? 1e3 * min_p : 0.0},
               {"sync_period_max_ms", periods > 0 ? 1e3 * max_p : 0.0},
+              {"batched_syncs", robot.batched_syncs()},
               {"rx_dropped", rx_dropped},
               {"tx_dropped", tx_dropped}};
   std::printf("%s\n", cli.json ? out.dump().c_str() : ("backdrive-simdrive: " + out.dump()).c_str());

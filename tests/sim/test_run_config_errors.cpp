@@ -9,6 +9,9 @@
 
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace backdrive::test {
 namespace {
@@ -83,6 +86,47 @@ TEST(RunConfigErrors, BadLoopTaskAndTelemetrySections) {
     expect_refused(r, c.element);
     fs::remove_all(file.parent_path());
   }
+}
+
+TEST(RunConfigErrors, SocketcanIsRefusedWithWhatIsMissing) {
+  // --fast on a real bus, a yaml without a hal: section, --can-interface without socketcan
+  auto r = run_process({backdrive_run(), "--config", source_path("robots/manus.yaml"), "--hal", "socketcan", "--fast",
+                        "--duration", "1", "--lcm-url", "memq://"});
+  expect_refused(r, "--hal socketcan takes no --fast");
+  r = run_process({backdrive_run(), "--config", source_path("robots/motus.yaml"), "--hal", "socketcan", "--duration",
+                   "1", "--lcm-url", "memq://"});
+  expect_refused(r, "hal: missing: --hal socketcan needs the drives' node ids and scaling");
+  r = run_process({backdrive_run(), "--config", source_path("robots/manus.yaml"), "--can-interface", "vcan0",
+                   "--fast", "--duration", "1", "--lcm-url", "memq://"});
+  expect_refused(r, "--can-interface: belongs to --hal socketcan");
+  // this machine's kernel has no AF_CAN (the vm tests run on one that has): the message says what to do
+  r = run_process({backdrive_run(), "--config", source_path("robots/manus.yaml"), "--hal", "socketcan",
+                   "--can-interface", "bdnosuch0", "--duration", "1", "--lcm-url", "memq://"});
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_TRUE(r.err.find("this kernel has no AF_CAN") != std::string::npos ||
+              r.err.find("no CAN interface 'bdnosuch0'") != std::string::npos)
+      << r.err;
+  EXPECT_EQ(r.out.find("\"ticks\""), std::string::npos);
+}
+
+TEST(SimdriveConfigErrors, BadFaultsAndMissingSectionsAreRefused) {
+  const std::string simdrive = std::string(BACKDRIVE_BIN_DIR) + "/backdrive-simdrive";
+  auto r = run_process({simdrive, "--help"});
+  EXPECT_EQ(r.status, 0);
+  EXPECT_NE(r.out.find("--fault"), std::string::npos);
+  for (const auto& [fault, needle] : std::vector<std::pair<std::string, std::string>>{
+           {"heartbeat_stop", "expected KIND:NODE@T"},
+           {"melt:1@2", "unknown fault 'melt'"},
+           {"emcy:x@2", "expected KIND:NODE@T"},
+           {"emcy:1@-3", "T seconds >= 0"},
+           {"emcy:9@1", "node 9 is not a drive"}}) {
+    r = run_process({simdrive, "--config", source_path("robots/manus.yaml"), "--can-interface", "vcan0", "--fault", fault});
+    EXPECT_EQ(r.status, 2) << fault;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << fault << ": " << r.err;
+  }
+  r = run_process({simdrive, "--config", source_path("robots/motus.yaml")});
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("hal: missing"), std::string::npos) << r.err;
 }
 
 TEST(RunConfigErrors, BadCommandLine) {

@@ -11,6 +11,10 @@
 #include "backdrive/hal/canopen/canopen_device.hpp"
 #include "backdrive/hal/canopen/sim_drive.hpp"
 
+#include "alloc_counter.hpp"
+
+#include <linux/can/error.h>
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -250,9 +254,13 @@ TEST(CanopenDevice, AFailedBringUpSaysWhichDriveWhichStepAndWhyAndNoDriveGetsTor
   EXPECT_NE(what.find("switch on disabled"), std::string::npos) << what;
   EXPECT_NE(what.find("every drive is told to disable"), std::string::npos) << what;
   EXPECT_FALSE(r.device->active());
-  // drive 1 had enabled; it is disabled again
-  for (int k = 0; k < 5; ++k) r.world.wait_s(0.001);
+  // drive 1 had enabled; it is disabled again, by frames a real drive acts on: the
+  // disable RPDO, the SYNC that applies it (the SimDrive applies RPDOs only at SYNC),
+  // and NMT pre-operational
+  r.world.wait_s(0.001);
   EXPECT_NE(r.world.drive1.state(), canopen::DriveState::kOperationEnabled);
+  EXPECT_EQ(r.world.drive1.nmt(), canopen::NmtState::kPreOperational);
+  EXPECT_EQ(r.world.drive2.nmt(), canopen::NmtState::kPreOperational);
   EXPECT_EQ(r.world.drive1.commanded_torque_per_mille(), 0);
   EXPECT_EQ(r.world.torque_while_disabled, 0);
   EXPECT_EQ(r.device->drive(0).phase(), canopen::DriveMaster::Phase::kStopped);
@@ -287,6 +295,21 @@ TEST(CanopenDevice, APauseInTheSyncsBeforeTheFirstTickIsNotALostDrive) {
   for (int k = 0; k < 20; ++k) ASSERT_EQ(r.tick(Vector<2>::Zero()), hal::Status::kOk) << r.device->status_text();
 }
 
+TEST(CanopenDevice, ReadAndWriteAllocateNothingAlsoWhenADriveFaults) {
+  Rig r;
+  ASSERT_EQ(r.device->activate(), hal::Status::kOk) << r.device->status_text();
+  namespace alloc = backdrive::test::alloc;
+  const long before = alloc::count.load();
+  alloc::all_threads.store(true);
+  for (int k = 0; k < 200; ++k) {
+    if (k == 100) r.world.drive1.raise_fault(0x2310);  // the fault path too: its text, the stop
+    (void)r.tick(Vector<2>(0.3 * std::sin(0.05 * k), -2.0));
+  }
+  alloc::all_threads.store(false);
+  EXPECT_EQ(alloc::count.load() - before, 0) << "allocations in 200 ticks of read, write and the simulated drives";
+  EXPECT_NE(std::string(r.device->status_text()).find("EMCY 2310h"), std::string::npos);
+}
+
 TEST(CanopenDevice, FaultsInOperationAreAnErrorOnTheTickTheyAreSeen) {
   {  // a heartbeat that stops: within the consumer time (50 ms) plus one tick
     Rig r;
@@ -315,6 +338,32 @@ TEST(CanopenDevice, FaultsInOperationAreAnErrorOnTheTickTheyAreSeen) {
     EXPECT_EQ(r.tick(Vector<2>(1.0, 0.0)), hal::Status::kError);
     EXPECT_NE(std::string(r.device->status_text()).find("node 1: EMCY 2310h"), std::string::npos)
         << r.device->status_text();
+    // one drive lost is the robot lost: the healthy drive's torque goes off too
+    (void)r.tick(Vector<2>(1.0, 1.0));
+    EXPECT_EQ(r.world.drive2.commanded_torque_per_mille(), 0);
+    EXPECT_NE(r.world.drive2.state(), canopen::DriveState::kOperationEnabled);
+  }
+  {  // bus-off, as the controller reports it (an error frame): an error, with its text
+    Rig r;
+    ASSERT_EQ(r.device->activate(), hal::Status::kOk);
+    for (int k = 0; k < 5; ++k) ASSERT_EQ(r.tick(Vector<2>(1.0, 0.0)), hal::Status::kOk);
+    can::Frame bus_off{};
+    bus_off.can_id = CAN_ERR_FLAG | CAN_ERR_BUSOFF;
+    bus_off.len = CAN_ERR_DLC;
+    ASSERT_EQ(r.world.port2.send(bus_off), can::BusStatus::kOk);
+    EXPECT_EQ(r.tick(Vector<2>(1.0, 0.0)), hal::Status::kError);
+    EXPECT_NE(std::string(r.device->status_text()).find("CAN bus-off"), std::string::npos) << r.device->status_text();
+    EXPECT_TRUE(r.device->bus_errors().bus_off);
+  }
+  {  // a send that fails (the transmit queue full): an error that says so
+    Rig r;
+    ASSERT_EQ(r.device->activate(), hal::Status::kOk);
+    for (int k = 0; k < 5; ++k) ASSERT_EQ(r.tick(Vector<2>(1.0, 0.0)), hal::Status::kOk);
+    r.world.master_port.set_tx_budget(1);
+    (void)r.tick(Vector<2>(1.0, 0.0));
+    EXPECT_NE(std::string(r.device->status_text()).find("CAN send failed"), std::string::npos) << r.device->status_text();
+    EXPECT_EQ(r.tick(Vector<2>(1.0, 0.0)), hal::Status::kError);
+    EXPECT_GE(r.device->send_failures(), 1U);
   }
   {  // all of a drive's PDOs lost (its bus connector pulled): within pdo_timeout (10 ms) plus a tick
     Rig r;

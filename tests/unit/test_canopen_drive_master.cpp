@@ -99,7 +99,8 @@ TEST(DriveMaster, BringsTheDriveToOperationEnabledAndTheTorqueFlows) {
   ASSERT_TRUE(r.master.operational()) << r.master.text();
   EXPECT_EQ(r.torque_before_operational, 0) << "no torque during the bring-up";
   EXPECT_EQ(r.sent_torque_before_operational, 0) << "none sent either";
-  EXPECT_EQ(r.drive.commanded_torque_per_mille(), 200) << "from the cycle it is operational";
+  r.cycle(200);
+  EXPECT_EQ(r.drive.commanded_torque_per_mille(), 200) << "from the SYNC after it is operational";
   EXPECT_LT(cycles, 100) << "ms";
   EXPECT_EQ(r.drive.dictionary().value(0x1017, 0), 20U) << "the master's heartbeat period written";
   r.drive.set_actual(-4242, 77, 12);

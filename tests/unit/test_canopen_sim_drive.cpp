@@ -126,9 +126,12 @@ TEST(SimDrive, BringUpEnablesTheDriveFromItsStatuswordAndTheTorqueFlowsOnlyWhenE
   EXPECT_EQ(m.position, 123456) << "position actual in TPDO1";
   EXPECT_GT(m.tpdo1, cycles);
   EXPECT_EQ(m.heartbeat.lost(m.now), 0);
-  // torque off: disable voltage
+  // torque off: disable voltage, a synchronous RPDO, so it takes effect at the next SYNC
   const std::uint8_t off[4] = {0, 0, 0, 0};
   ASSERT_EQ(m.port.send(can::make_frame(canopen::kRpdoBase[0] + Master::kNode, off, 4)), BusStatus::kOk);
+  m.wait(0.001);
+  EXPECT_EQ(m.drive.state(), DriveState::kOperationEnabled) << "not before the SYNC";
+  ASSERT_EQ(m.port.send(canopen::sync_frame()), BusStatus::kOk);
   m.wait(0.001);
   EXPECT_EQ(m.drive.state(), DriveState::kSwitchOnDisabled);
   EXPECT_EQ(m.drive.commanded_torque_per_mille(), 0);

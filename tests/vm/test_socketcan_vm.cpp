@@ -97,7 +97,7 @@ TEST_F(SocketCanVm, CandumpSeesWhatTheBusSends) {
   const std::string log = std::string(std::getenv("TMPDIR")) + "/candump.log";
   std::remove(log.c_str());
   ASSERT_EQ(shell("(timeout 5 candump -L -n 3 vcan0 > " + log + " &)"), 0);
-  std::this_thread::sleep_for(300ms);  // candump binds
+  std::this_thread::sleep_for(1s);  // candump binds (the emulated CPU is slow to start a process)
   SocketCanBus bus("vcan0");
   const std::uint8_t pdo[] = {0x0F, 0x00, 0xE8, 0x03};
   ASSERT_EQ(bus.send(make_frame(0x201, pdo, sizeof pdo)), BusStatus::kOk);

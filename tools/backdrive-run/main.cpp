@@ -391,7 +391,15 @@ int run_robot(const M& model, Setup& s, const CliOptions& cli) {
   const std::int64_t wall0 = runtime::monotonic_ns();
   if (cli.hal == "socketcan") {
     const std::string iface = cli.can_interface.empty() ? s.can.can_interface : cli.can_interface;
-    hal::can::SocketCanBus bus(iface);  // throws CanOpenError with what to do
+    // The kernel passes only what the drives send (EMCY, TPDO1/2, SDO answers, heartbeat) and error frames.
+    hal::can::SocketCanOptions bus_options;
+    for (const auto& d : s.can.drives) {
+      const auto n = static_cast<canid_t>(d.node);
+      for (const canid_t base : {0x080U, 0x180U, 0x280U, 0x580U, 0x700U}) {
+        bus_options.filters.push_back({base + n, CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG});
+      }
+    }
+    hal::can::SocketCanBus bus(iface, bus_options);  // throws CanOpenError with what to do
     hal::canopen::MonotonicCanClock clock;
     hal::canopen::CanopenDevice<M::kDof, M::kTaskDim> device(bus, s.can, 1.0 / s.file.loop.rate_hz, clock);
     if (!cli.json) {

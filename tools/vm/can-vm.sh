@@ -28,7 +28,7 @@ timeout_s=120
 use_kvm=0
 
 say() { printf '[can-vm] %s\n' "$*" >&2; }
-die() { printf '[can-vm] error: %s\n' "$*" >&2; exit "${2:-125}"; }
+die() { printf '[can-vm] error: %s\n' "$1" >&2; exit "${2:-125}"; }
 usage() { sed -n '2,22p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 
 # The modules /init loads, in this order (their dependencies first).
@@ -51,7 +51,7 @@ prepare() {
     return
   fi
   local pkg
-  pkg=$(apt-cache depends linux-image-amd64 2>/dev/null | awk '/Depends: linux-image-[0-9]/{print $2; exit}')
+  pkg=$(apt-cache depends linux-image-amd64 2>/dev/null | awk '/Depends: linux-image-[0-9]/{print $2; exit}' || true)
   [ -n "$pkg" ] || die "apt-cache knows no linux-image-amd64: run apt-get update"
   local dl="$cache/dl"
   rm -rf "$dl" && mkdir -p "$dl"
@@ -78,6 +78,9 @@ prepare() {
   say "ready: $cache (kernel $kver)"
 }
 
+# One argument in single quotes for a POSIX shell (dash runs .vm-command).
+sh_quote() { printf "'%s'" "$(printf '%s' "$1" | sed "s/'/'\\\\''/g")"; }
+
 # What the initramfs is built from: a change to /init rebuilds it.
 stamp() { sha256sum "$here/tools/vm/init" "${BASH_SOURCE[0]}" | sha256sum | cut -c1-16; }
 
@@ -92,10 +95,14 @@ run() {
   fi
   mkdir -p "$out"
   out=$(cd "$out" && pwd)
-  # The command, quoted, as a script in the shared directory; /init runs it in the chroot.
+  # The path goes on the kernel's command line and into -virtfs: no blanks, commas or quotes.
+  case "$out" in
+    *[[:space:],\'\"]*) die "the output directory '$out' has a blank, comma or quote; use --out with a plain path" 2 ;;
+  esac
+  # The command, quoted for /bin/sh, as a script in the shared directory; /init runs it in the chroot.
   {
-    echo "cd $(printf '%q' "$out")"
-    printf '%q ' "$@"
+    echo "cd $(sh_quote "$out")"
+    for a in "$@"; do printf '%s ' "$(sh_quote "$a")"; done
     echo
   } >"$out/.vm-command"
   local accel=(-accel tcg)

@@ -78,6 +78,7 @@ struct BusErrorState {
       error_passive = false;
     }
     if (e.back_to_active) error_passive = false;
+    if (e.error_warning && !e.error_passive) error_passive = false;  // down from passive to warning
     if (e.bus_off) bus_off = true;
     if (e.error_passive) error_passive = true;
     if (e.protocol_violation) ++protocol_violations;

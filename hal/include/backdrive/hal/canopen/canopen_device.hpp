@@ -10,18 +10,21 @@
 //               paced by the cycle: RPDOs and a SYNC each cycle. It ends when
 //               every drive is operation enabled, or fails on the first drive
 //               that fails, stops every other one (disable voltage) and says
-//               which drive, which step and why (status_text()).
+//               which drive, which step and why (status_text()); the
+//               stop is the disable RPDOs, a SYNC and NMT pre-operational.
 //   read()      every frame waiting, offered to every drive; the timeouts; the
 //               joints' position and velocity from the TPDOs, scaled by the
 //               yaml. A drive's fault (a lost heartbeat, an EMCY, a lost PDO,
-//               a drive that left operation enabled) or a bus error is kError
-//               on the tick it is seen, with its text; it stays kError.
+//               a drive that left operation enabled), a bus-off error frame
+//               or a failed send is kError on the tick it is seen, with its
+//               text; it stays kError, and every drive's torque goes off.
 //   write()     each drive's RPDO1 (controlword and target torque, ‰ of
 //               rated, from the joint torque by the yaml's scaling), then SYNC:
 //               the drives apply the torque and answer with their TPDOs,
 //               which the next read() takes (one tick of command latency).
 //   deactivate() disable voltage to every drive, a SYNC, and NMT
-//               pre-operational (which disables them too, 6007h).
+//               pre-operational (which disables them too: the bring-up wrote
+//               6007h = 2).
 //
 // read and write are noexcept, allocation-free and lock-free; their only I/O
 // is the bus's. The clock is an interface so that the unit tests can run
@@ -31,12 +34,14 @@
 #include "backdrive/device.hpp"
 #include "backdrive/hal/can/bus_load.hpp"
 #include "backdrive/hal/can/can_bus.hpp"
+#include "backdrive/hal/can/error_frame.hpp"
 #include "backdrive/hal/canopen/can_hal_config.hpp"
 #include "backdrive/hal/canopen/cia301.hpp"
 #include "backdrive/hal/canopen/drive_master.hpp"
 
 #include <time.h>
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -67,7 +72,7 @@ class MonotonicCanClock final : public CanClock {
     ::timespec ts{};
     ts.tv_sec = static_cast<time_t>(seconds);
     ts.tv_nsec = static_cast<long>((seconds - static_cast<double>(ts.tv_sec)) * 1e9);
-    while (::nanosleep(&ts, &ts) != 0) {
+    while (::nanosleep(&ts, &ts) != 0 && errno == EINTR) {
     }
   }
 };
@@ -131,6 +136,8 @@ class CanopenDevice final : public Device<Dof, TaskDim> {
   Status activate() override {
     text_[0] = '\0';
     active_ = false;
+    stopped_ = false;
+    bus_errors_ = {};
     const double t0 = clock_.now_s();
     for (auto& d : drives_) d->begin(t0);
     // Every step's own timeout ends the bring-up well before this bound; it guards the loop itself.
@@ -138,8 +145,8 @@ class CanopenDevice final : public Device<Dof, TaskDim> {
     for (;;) {
       const double now = clock_.now_s();
       if (drain(now) != can::BusStatus::kOk) {
-        stop_all(now, "stopped: the bus failed during bring-up");
         set_text("CANopen bring-up: the bus failed (%s); every drive is told to disable", interface_state());
+        shutdown(now, "stopped: the bus failed during bring-up");
         return Status::kError;
       }
       int ready = 0;
@@ -147,7 +154,7 @@ class CanopenDevice final : public Device<Dof, TaskDim> {
         d->poll(now);
         if (d->phase() == DriveMaster::Phase::kFailed || d->phase() == DriveMaster::Phase::kFault) {
           set_text("CANopen bring-up failed: %s; every drive is told to disable", d->text());
-          stop_all(now, "stopped: another drive failed its bring-up");
+          shutdown(now, "stopped: another drive failed its bring-up");
           return Status::kError;
         }
         if (d->operational()) ++ready;
@@ -157,8 +164,8 @@ class CanopenDevice final : public Device<Dof, TaskDim> {
         return Status::kOk;
       }
       if (now - t0 > bound_s) {
-        stop_all(now, "stopped: the bring-up ran out of time");
         set_text("CANopen bring-up did not finish within %.1f s; every drive is told to disable", bound_s);
+        shutdown(now, "stopped: the bring-up ran out of time");
         return Status::kError;
       }
       for (auto& d : drives_) (void)d->write_cycle(0);
@@ -168,10 +175,7 @@ class CanopenDevice final : public Device<Dof, TaskDim> {
   }
 
   Status deactivate() override {
-    const double now = clock_.now_s();
-    stop_all(now, "stopped: the device was deactivated");
-    (void)bus_.send(sync_frame());
-    for (auto& d : drives_) (void)bus_.send(nmt_frame(NmtCommand::kEnterPreOperational, d->node()));
+    shutdown(clock_.now_s(), "stopped: the device was deactivated");
     active_ = false;
     return Status::kOk;
   }
@@ -180,7 +184,7 @@ class CanopenDevice final : public Device<Dof, TaskDim> {
     const double now = clock_.now_s();
     out.device_time_ns = static_cast<std::int64_t>(now * 1e9);
     if (drain(now) != can::BusStatus::kOk && text_[0] == '\0') {
-      set_text("CAN bus error (%s)", interface_state());
+      set_text("CAN bus error on %s (the interface failed or went down)", interface_state());
     }
     for (int i = 0; i < Dof; ++i) {
       DriveMaster& d = *drives_[static_cast<std::size_t>(i)];
@@ -193,6 +197,11 @@ class CanopenDevice final : public Device<Dof, TaskDim> {
     }
     out.has_joint_velocity = true;
     out.has_force = false;
+    if (text_[0] != '\0' && active_ && !stopped_) {
+      // One drive lost is the robot lost: every drive's torque goes off (this tick's write sends the SYNC).
+      stop_all(now, "stopped: another drive faulted");
+      stopped_ = true;
+    }
     return (active_ && text_[0] == '\0') ? Status::kOk : Status::kError;
   }
 
@@ -204,7 +213,13 @@ class CanopenDevice final : public Device<Dof, TaskDim> {
       ok = drives_[static_cast<std::size_t>(i)]->write_cycle(pm) == can::BusStatus::kOk && ok;
     }
     ok = send_sync(clock_.now_s()) && ok;
-    if (!ok) ++send_failures_;
+    if (!ok) {
+      ++send_failures_;
+      if (text_[0] == '\0') {
+        set_text("CAN send failed on %s: %s", interface_state(),
+                 bus_errors_.bus_off ? "bus-off" : "the transmit queue is full or the interface failed");
+      }
+    }
     return ok ? Status::kOk : Status::kError;
   }
 
@@ -215,6 +230,8 @@ class CanopenDevice final : public Device<Dof, TaskDim> {
   const can::CycleLoad& bus_load() const noexcept { return load_; }
   const DriveMaster& drive(int joint) const noexcept { return *drives_[static_cast<std::size_t>(joint)]; }
   const can::CanBus& bus() const noexcept { return bus_; }
+  /// The bus's state from its error frames (bus-off, error passive, counts).
+  const can::BusErrorState& bus_errors() const noexcept { return bus_errors_; }
   /// Frames received.
   std::uint64_t frames_received() const noexcept { return frames_received_; }
   /// Frames received that no drive's master took (another node's, or garbage): counted, ignored.
@@ -231,6 +248,11 @@ class CanopenDevice final : public Device<Dof, TaskDim> {
       if (s == can::BusStatus::kEmpty) return can::BusStatus::kOk;
       if (s != can::BusStatus::kOk) return s;
       ++frames_received_;
+      if (can::is_error_frame(f)) {  // the controller's own report (SocketCAN error frames)
+        bus_errors_.apply(can::decode_error_frame(f));
+        if (bus_errors_.bus_off && text_[0] == '\0') set_text("CAN bus-off on %s (error frame)", interface_state());
+        continue;
+      }
       bool claimed = false;
       for (auto& d : drives_) claimed = d->on_frame(f, now) || claimed;
       if (!claimed) ++foreign_frames_;
@@ -244,6 +266,14 @@ class CanopenDevice final : public Device<Dof, TaskDim> {
       for (auto& d : drives_) d->note_sync(now);
     }
     return sent;
+  }
+  // Every drive disabled, and told so in a way a real drive acts on: the disable
+  // RPDOs, the SYNC that applies them, and NMT pre-operational (6007h = 2 then
+  // disables voltage too).
+  void shutdown(double now, const char* why) noexcept {
+    stop_all(now, why);
+    (void)bus_.send(sync_frame());
+    for (auto& d : drives_) (void)bus_.send(nmt_frame(NmtCommand::kEnterPreOperational, d->node()));
   }
   void stop_all(double now, const char* why) noexcept {
     for (auto& d : drives_) d->stop(now, why);
@@ -264,6 +294,8 @@ class CanopenDevice final : public Device<Dof, TaskDim> {
   can::CycleLoad load_;
   std::vector<std::unique_ptr<DriveMaster>> drives_;
   bool active_ = false;
+  bool stopped_ = false;  // every drive stopped after a fault in operation
+  can::BusErrorState bus_errors_;
   std::uint64_t frames_received_ = 0, foreign_frames_ = 0, send_failures_ = 0;
   char text_[256] = {};
 };

@@ -6,6 +6,8 @@
 //   1. boot-up      NMT reset communication to the node; its boot-up message
 //   2. configure    by SDO: 1000h must be a CiA 402 device (profile 0192h);
 //                   6060h = 10 (cyclic synchronous torque), checked in 6061h;
+//                   6007h = 2 (abort connection option: disable voltage when
+//                   the drive loses NMT operational or its link);
 //                   1017h = the heartbeat period the master watches
 //   3. start        NMT start; its heartbeat reports operational
 //   4. enable       each cycle the controlword toward operation enabled, chosen
@@ -225,8 +227,8 @@ class DriveMaster {
   }
 
   /// The master sent a SYNC at now_s: a TPDO1 is owed. The PDO timeout runs from
-  /// the oldest SYNC not yet answered, so a pause in the SYNCs (the loop starting)
-  /// is not a lost drive.
+  /// the first SYNC sent since the last TPDO1, so a pause in the SYNCs (the loop
+  /// starting) is not a lost drive.
   void note_sync(double now_s) noexcept {
     if (!sync_owed_) {
       sync_owed_ = true;
@@ -293,6 +295,7 @@ class DriveMaster {
         {true, 0x1000, 0, 0, 0},
         {false, kModesOfOperationIndex, 0, static_cast<std::uint32_t>(kCyclicSynchronousTorque), 1},
         {true, 0x6061, 0, 0, 0},
+        {false, 0x6007, 0, 2, 2},  // abort connection option: disable voltage when the link is lost
         {false, 0x1017, 0, c_.heartbeat_ms, 2},
     };
     constexpr int kSteps = sizeof steps / sizeof steps[0];

@@ -63,8 +63,13 @@ class SimCanRobot {
 
   /// Every drive answers what it received; each SYNC advances the plant one period.
   void step(double now_s) noexcept {
-    for (auto& d : drives_) d->step(now_s);
-    const std::uint64_t syncs = drives_[0]->syncs();
+    // The SYNCs seen: the most any operational drive counted (a stopped drive does not freeze the plant).
+    std::uint64_t syncs = 0;
+    for (auto& d : drives_) {
+      d->step(now_s);
+      syncs = std::max(syncs, d->syncs());
+    }
+    if (syncs > syncs_done_ + 1) batched_ += syncs - syncs_done_ - 1;
     while (syncs_done_ < syncs) {
       ++syncs_done_;
       typename Sim::CommandT cmd;
@@ -85,6 +90,10 @@ class SimCanRobot {
   const typename Sim::MeasurementT& measurement() const noexcept { return meas_; }
   /// Plant cycles run (one per SYNC).
   std::uint64_t cycles() const noexcept { return syncs_done_; }
+  /// SYNCs that arrived while an earlier one was still waiting: their TPDOs carried
+  /// the same state, and the plant ran those cycles back to back. A count of the
+  /// simulator falling behind; zero when it keeps up.
+  std::uint64_t batched_syncs() const noexcept { return batched_; }
 
  private:
   void publish_actuals() noexcept {
@@ -107,6 +116,7 @@ class SimCanRobot {
   std::vector<std::unique_ptr<SimDrive>> drives_;
   typename Sim::MeasurementT meas_;
   std::uint64_t syncs_done_ = 0;
+  std::uint64_t batched_ = 0;
 };
 
 }  // namespace backdrive::hal::canopen

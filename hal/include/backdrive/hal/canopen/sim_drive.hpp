@@ -12,7 +12,8 @@
 //
 // The PDO mapping is fixed for now (configurable mapping by SDO is the next
 // step of issue 11; the objects are the ones a cyclic-torque drive maps):
-//   RPDO1 (200h + node, 4 bytes): controlword 6040h (u16), target torque 6071h (i16, ‰ of rated)
+//   RPDO1 (200h + node, 4 bytes): controlword 6040h (u16), target torque 6071h (i16, ‰ of rated);
+//                                 synchronous: it takes effect at the next SYNC
 //   TPDO1 (180h + node, 8 bytes): statusword 6041h (u16), position actual 6064h (i32), torque actual 6077h (i16)
 //   TPDO2 (280h + node, 4 bytes): velocity actual 606Ch (i32)
 // The torque it applies (commanded_torque_per_mille) is the target torque
@@ -57,6 +58,7 @@ class SimDrive {
     od_.add({kControlwordIndex, 0, 2, true, true, 0});
     od_.add({kStatuswordIndex, 0, 2, true, false, statusword_bits(DriveState::kSwitchOnDisabled)});
     od_.add({kModesOfOperationIndex, 0, 1, true, true, 0});
+    od_.add({0x6007, 0, 2, true, true, 2});   // abort connection option: disable voltage (the only one simulated)
     od_.add({0x6061, 0, 1, true, false, 0});  // modes of operation display
     od_.add({0x6071, 0, 2, true, true, 0});   // target torque
     od_.add({0x6064, 0, 4, true, false, 0});  // position actual
@@ -117,7 +119,8 @@ class SimDrive {
     return target_torque_;
   }
   DriveState state() const noexcept { return state_; }
-  /// SYNCs answered (with TPDOs) since power-on; the plant advances one cycle per SYNC.
+  /// SYNCs received while NMT operational since power-on (answered with TPDOs unless
+  /// they are silenced); the plant advances one cycle per SYNC.
   std::uint64_t syncs() const noexcept { return syncs_; }
   NmtState nmt() const noexcept { return nmt_; }
   ObjectDictionary<16>& dictionary() noexcept { return od_; }
@@ -143,6 +146,7 @@ class SimDrive {
  private:
   /// Leaving NMT operational while enabled: disable voltage (6007h = 2).
   void leave_operational(NmtState next) noexcept {
+    rpdo_pending_ = false;
     if (state_ == DriveState::kOperationEnabled || state_ == DriveState::kQuickStopActive) {
       state_ = DriveState::kSwitchOnDisabled;
       publish_state();
@@ -199,15 +203,21 @@ class SimDrive {
     }
     if (nmt_ != NmtState::kOperational) return;
     if (id == static_cast<int>(kRpdoBase[0]) + o_.node && f.len == 4) {
-      const auto cw = static_cast<std::uint16_t>(f.data[0] | (f.data[1] << 8));
-      target_torque_ = static_cast<std::int16_t>(f.data[2] | (f.data[3] << 8));
-      set(0x6071, static_cast<std::uint16_t>(target_torque_));
-      set(kControlwordIndex, cw);
-      advance_state(cw);
+      // a synchronous RPDO (transmission type 1): it takes effect at the next SYNC
+      pending_cw_ = static_cast<std::uint16_t>(f.data[0] | (f.data[1] << 8));
+      pending_torque_ = static_cast<std::int16_t>(f.data[2] | (f.data[3] << 8));
+      rpdo_pending_ = true;
       return;
     }
     if (id == static_cast<int>(kSync)) {
       ++syncs_;
+      if (rpdo_pending_) {
+        rpdo_pending_ = false;
+        target_torque_ = pending_torque_;
+        set(0x6071, static_cast<std::uint16_t>(target_torque_));
+        set(kControlwordIndex, pending_cw_);
+        advance_state(pending_cw_);
+      }
       if (state_ == DriveState::kFaultReactionActive) advance_state(last_cw_);  // 14: to fault
       const std::uint32_t sw = od_.value(kStatuswordIndex, 0).value_or(0);
       const std::uint32_t pos = od_.value(0x6064, 0).value_or(0), vel = od_.value(0x606C, 0).value_or(0);
@@ -241,6 +251,9 @@ class SimDrive {
   bool fault_pending_emcy_reset_ = false;
   std::uint64_t syncs_ = 0;
   bool pdos_silent_ = false;
+  bool rpdo_pending_ = false;  // an RPDO1 received, for the next SYNC
+  std::uint16_t pending_cw_ = 0;
+  std::int16_t pending_torque_ = 0;
 };
 
 }  // namespace backdrive::hal::canopen
