@@ -18,8 +18,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
+#include <random>
 #include <string>
 
 namespace {
@@ -308,6 +310,51 @@ TEST(CanopenDevice, ReadAndWriteAllocateNothingAlsoWhenADriveFaults) {
   alloc::all_threads.store(false);
   EXPECT_EQ(alloc::count.load() - before, 0) << "allocations in 200 ticks of read, write and the simulated drives";
   EXPECT_NE(std::string(r.device->status_text()).find("EMCY 2310h"), std::string::npos);
+}
+
+TEST(CanopenDevice, RandomFramesOnTheBusAreCountedAndEndInAContinuedRunOrASafeStop) {
+  // The loopback twin of the VM's cangen flood, seeded: 40 runs, each with 30 random frames
+  // (any identifier, length, data) per tick for 200 ticks, among them NMT, SYNC, EMCY and the
+  // drives' own identifiers. Whatever they do, read() returns kOk with finite joints, or kError
+  // with its reason; after a kError no drive applies torque; nothing crashes.
+  std::mt19937 rng(20261218);
+  int continued = 0, stopped = 0;
+  for (int run = 0; run < 40; ++run) {
+    Rig r;
+    ASSERT_EQ(r.device->activate(), hal::Status::kOk) << r.device->status_text();
+    can::LoopbackBus::Endpoint& noise = r.world.bus.connect();
+    bool failed = false;
+    for (int k = 0; k < 200; ++k) {
+      for (int i = 0; i < 30; ++i) {
+        can::Frame f{};
+        f.can_id = rng() % 0x800;
+        f.len = static_cast<std::uint8_t>(rng() % 9);
+        for (auto& b : f.data) b = static_cast<std::uint8_t>(rng());
+        (void)noise.send(f);
+      }
+      const hal::Status st = r.tick(Vector<2>(1.0, -1.0));
+      if (st == hal::Status::kOk) {
+        ASSERT_FALSE(failed) << "an error latches";
+        ASSERT_TRUE(r.m.joint_position.allFinite());
+        ASSERT_TRUE(r.m.joint_velocity.allFinite());
+      } else {
+        ASSERT_STRNE(r.device->status_text(), "") << "a stop says why";
+        if (failed) {  // the tick after the error: every drive's torque is off
+          EXPECT_EQ(r.world.drive1.commanded_torque_per_mille(), 0) << r.device->status_text();
+          EXPECT_EQ(r.world.drive2.commanded_torque_per_mille(), 0) << r.device->status_text();
+        }
+        failed = true;
+      }
+      // drain the noise endpoint's own queue (it hears the master and drives too)
+      can::Frame sink{};
+      while (noise.receive(sink) == can::BusStatus::kOk) {
+      }
+    }
+    EXPECT_GT(r.device->foreign_frames(), 0U);
+    (failed ? stopped : continued) += 1;
+  }
+  std::printf("[flood] 40 seeded runs: %d continued to the end, %d stopped safely\n", continued, stopped);
+  EXPECT_EQ(continued + stopped, 40);
 }
 
 TEST(CanopenDevice, FaultsInOperationAreAnErrorOnTheTickTheyAreSeen) {

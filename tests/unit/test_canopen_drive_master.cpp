@@ -146,6 +146,33 @@ TEST(DriveMaster, EachFailedBringUpSaysWhichNodeWhichStepAndWhyAndNoTorqueIsAppl
     EXPECT_TRUE(r.said("configure: SDO write 6060h:00: attempt to write a read-only object")) << r.master.text();
   }
   {
+    Rig r;  // a drive mapped otherwise: TPDO1 carries the velocity where the position belongs
+    r.drive.dictionary().add({0x1A00, 2, 4, true, false, 0x606C0020});
+    r.drive.power_on(0.0);
+    r.master.begin(0.0);
+    r.run(0.3, 200);
+    EXPECT_EQ(r.master.phase(), DriveMaster::Phase::kFailed);
+    EXPECT_TRUE(r.said("node 4: configure: 1A00h:02 = 606C0020h, expected TPDO1 byte 2: position actual 6064h, 32 bits"))
+        << r.master.text();
+    EXPECT_EQ(r.max_drive_torque, 0);
+  }
+  {
+    Rig r;  // a TPDO sent on an event, not on every SYNC
+    r.drive.dictionary().add({0x1800, 2, 1, true, false, 0xFF});
+    r.drive.power_on(0.0);
+    r.master.begin(0.0);
+    r.run(0.3, 200);
+    EXPECT_TRUE(r.said("1800h:02 = 000000FFh, expected TPDO1 on every SYNC (transmission type 1)")) << r.master.text();
+  }
+  {
+    Rig r;  // an RPDO whose COB-ID is marked not valid (bit 31)
+    r.drive.dictionary().add({0x1400, 1, 4, true, false, 0x80000204});
+    r.drive.power_on(0.0);
+    r.master.begin(0.0);
+    r.run(0.3, 200);
+    EXPECT_TRUE(r.said("1400h:01 = 80000204h, expected RPDO1 valid at 200h + node")) << r.master.text();
+  }
+  {
     Rig r;  // the drive will not enable
     r.drive.set_refuse_enable(true);
     r.drive.power_on(0.0);

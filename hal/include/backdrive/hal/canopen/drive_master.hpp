@@ -7,7 +7,9 @@
 //   2. configure    by SDO: 1000h must be a CiA 402 device (profile 0192h);
 //                   6060h = 10 (cyclic synchronous torque), checked in 6061h;
 //                   6007h = 2 (abort connection option: disable voltage when
-//                   the drive loses NMT operational or its link);
+//                   the drive loses NMT operational or its link); the PDO
+//                   layout read back and checked (1400h/1600h, 1800h/1A00h,
+//                   1801h/1A01h: COB-IDs, transmission types, mappings);
 //                   1017h = the heartbeat period the master watches
 //   3. start        NMT start; its heartbeat reports operational
 //   4. enable       each cycle the controlword toward operation enabled, chosen
@@ -32,8 +34,9 @@
 // drive that leaves operation enabled. The torque sent is then zero and the
 // command is disable voltage.
 //
-// The PDO layout is SimDrive's fixed mapping (sim_drive.hpp); configuring
-// the mapping by SDO is the next step of issue 11. Everything after the
+// The PDO layout is SimDrive's fixed mapping (sim_drive.hpp). The bring-up
+// reads it back and fails, with the object and what it should be, on a drive
+// mapped otherwise; writing the mapping by SDO is the next step of issue 11. Everything after the
 // constructor is noexcept and allocation-free (the texts are fixed buffers).
 
 #include "backdrive/hal/can/can_bus.hpp"
@@ -282,21 +285,42 @@ class DriveMaster {
     (void)write_cycle(0);
   }
 
-  // The configuration by SDO, one transfer per step.
+  // The configuration by SDO, one transfer per step. An upload with a `what` is
+  // checked: (value & mask) within [lo, hi].
   void configure(double now_s) noexcept {
     struct Step {
       bool upload;
       std::uint16_t index;
       std::uint8_t sub;
-      std::uint32_t value;
-      int size;
+      std::uint32_t value;  // a download's value
+      int size;             // a download's size [bytes]
+      std::uint32_t mask, lo, hi;
+      const char* what;  // what an upload must show
     };
+    const auto node = static_cast<std::uint32_t>(c_.node);
+    constexpr std::uint32_t kCobId = 0x800007FF;  // bit 31 (not valid) and the 11-bit identifier
     const Step steps[] = {
-        {true, 0x1000, 0, 0, 0},
-        {false, kModesOfOperationIndex, 0, static_cast<std::uint32_t>(kCyclicSynchronousTorque), 1},
-        {true, 0x6061, 0, 0, 0},
-        {false, 0x6007, 0, 2, 2},  // abort connection option: disable voltage when the link is lost
-        {false, 0x1017, 0, c_.heartbeat_ms, 2},
+        {true, 0x1000, 0, 0, 0, 0xFFFF, 0x0192, 0x0192, "a CiA 402 device (profile 0192h)"},
+        {false, kModesOfOperationIndex, 0, static_cast<std::uint32_t>(kCyclicSynchronousTorque), 1, 0, 0, 0, nullptr},
+        {true, 0x6061, 0, 0, 0, 0xFF, 10, 10, "cyclic synchronous torque (10) after 6060h = 10"},
+        {false, 0x6007, 0, 2, 2, 0, 0, 0, nullptr},  // abort connection option: disable voltage when the link is lost
+        // The PDO layout the cyclic exchange relies on (sim_drive.hpp, docs/can.md), read back:
+        {true, 0x1400, 1, 0, 0, kCobId, kRpdoBase[0] + node, kRpdoBase[0] + node, "RPDO1 valid at 200h + node"},
+        {true, 0x1400, 2, 0, 0, 0xFF, 0, 240, "RPDO1 synchronous (transmission type 0-240)"},
+        {true, 0x1600, 0, 0, 0, 0xFF, 2, 2, "RPDO1 mapping 2 objects"},
+        {true, 0x1600, 1, 0, 0, 0xFFFFFFFF, 0x60400010, 0x60400010, "RPDO1 byte 0: controlword 6040h, 16 bits"},
+        {true, 0x1600, 2, 0, 0, 0xFFFFFFFF, 0x60710010, 0x60710010, "RPDO1 byte 2: target torque 6071h, 16 bits"},
+        {true, 0x1800, 1, 0, 0, kCobId, kTpdoBase[0] + node, kTpdoBase[0] + node, "TPDO1 valid at 180h + node"},
+        {true, 0x1800, 2, 0, 0, 0xFF, 1, 1, "TPDO1 on every SYNC (transmission type 1)"},
+        {true, 0x1A00, 0, 0, 0, 0xFF, 3, 3, "TPDO1 mapping 3 objects"},
+        {true, 0x1A00, 1, 0, 0, 0xFFFFFFFF, 0x60410010, 0x60410010, "TPDO1 byte 0: statusword 6041h, 16 bits"},
+        {true, 0x1A00, 2, 0, 0, 0xFFFFFFFF, 0x60640020, 0x60640020, "TPDO1 byte 2: position actual 6064h, 32 bits"},
+        {true, 0x1A00, 3, 0, 0, 0xFFFFFFFF, 0x60770010, 0x60770010, "TPDO1 byte 6: torque actual 6077h, 16 bits"},
+        {true, 0x1801, 1, 0, 0, kCobId, kTpdoBase[1] + node, kTpdoBase[1] + node, "TPDO2 valid at 280h + node"},
+        {true, 0x1801, 2, 0, 0, 0xFF, 1, 1, "TPDO2 on every SYNC (transmission type 1)"},
+        {true, 0x1A01, 0, 0, 0, 0xFF, 1, 1, "TPDO2 mapping 1 object"},
+        {true, 0x1A01, 1, 0, 0, 0xFFFFFFFF, 0x606C0020, 0x606C0020, "TPDO2 byte 0: velocity actual 606Ch, 32 bits"},
+        {false, 0x1017, 0, c_.heartbeat_ms, 2, 0, 0, 0, nullptr},
     };
     constexpr int kSteps = sizeof steps / sizeof steps[0];
     if (sdo_.busy()) return;
@@ -308,13 +332,18 @@ class DriveMaster {
     }
     if (sdo_.state() == SdoClient::State::kDone && transfer_open_) {
       transfer_open_ = false;
-      if (config_step_ == 0 && (sdo_.value() & 0xFFFF) != 0x0192) {
-        fail(now_s, "configure: device type 1000h = %08Xh, not a CiA 402 drive (profile 0192h)", sdo_.value());
-        return;
-      }
-      if (config_step_ == 2 && sdo_.value() != static_cast<std::uint32_t>(kCyclicSynchronousTorque)) {
-        fail(now_s, "configure: modes of operation display 6061h = %u after 6060h = 10 (cyclic synchronous torque)",
-             sdo_.value());
+      const Step& s = steps[config_step_];
+      const std::uint32_t v = sdo_.value() & s.mask;
+      if (s.upload && s.what != nullptr && (v < s.lo || v > s.hi)) {
+        if (s.index == 0x1000) {
+          fail(now_s, "configure: device type 1000h = %08Xh, not a CiA 402 drive (profile 0192h)", sdo_.value());
+        } else if (s.index == 0x6061) {
+          fail(now_s, "configure: modes of operation display 6061h = %u after 6060h = 10 (cyclic synchronous torque)",
+               sdo_.value());
+        } else {
+          fail(now_s, "configure: %04Xh:%02X = %08Xh, expected %s; set the drive's PDOs as docs/can.md says",
+               static_cast<unsigned>(s.index), static_cast<unsigned>(s.sub), sdo_.value(), s.what);
+        }
         return;
       }
       ++config_step_;

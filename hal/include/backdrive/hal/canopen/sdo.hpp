@@ -172,6 +172,9 @@ class ObjectDictionary {
     }
     return false;
   }
+  /// The entries, in the order they were added (for a listing such as an EDS check).
+  std::size_t size() const noexcept { return count_; }
+  const ObjectEntry& entry(std::size_t i) const noexcept { return entries_[i < count_ ? i : 0]; }
   std::optional<std::uint32_t> value(std::uint16_t index, std::uint8_t sub) noexcept {
     const ObjectEntry* e = find(index, sub);
     if (e == nullptr) return std::nullopt;

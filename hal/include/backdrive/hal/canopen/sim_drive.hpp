@@ -4,7 +4,8 @@
 // speaks the standard, not a private dialect:
 //   - NMT: boot-up message at power-on and on reset, pre-operational →
 //     operational on start, stopped on stop;
-//   - an SDO server over its object dictionary;
+//   - an SDO server over its object dictionary (tools/simdrive/backdrive-simdrive.eds
+//     describes it, CiA 306; a unit test holds the two equal);
 //   - a heartbeat producer at 1017h;
 //   - the CiA 402 state machine of cia402.hpp driven by its controlword;
 //   - PDOs on SYNC while operational;
@@ -29,6 +30,7 @@
 #include "backdrive/hal/canopen/cia402.hpp"
 #include "backdrive/hal/canopen/sdo.hpp"
 
+#include <cstddef>
 #include <cstdint>
 
 namespace backdrive::hal::canopen {
@@ -42,6 +44,7 @@ struct SimDriveOptions {
 class SimDrive {
  public:
   static constexpr std::uint32_t kDeviceType = 0x00020192;  // 1000h: CiA 402, servo drive
+  static constexpr std::size_t kDictionarySize = 48;
 
   SimDrive(can::CanBus& bus, const SimDriveOptions& o) noexcept : bus_(bus), o_(o), sdo_(bus, o.node, od_) {
     init_dictionary(o);
@@ -52,9 +55,33 @@ class SimDrive {
 
  private:
   void init_dictionary(const SimDriveOptions& o) noexcept {
+    const auto node = static_cast<std::uint32_t>(o.node);
     od_.add({0x1000, 0, 4, true, false, kDeviceType});
+    od_.add({0x1001, 0, 1, true, false, 0});  // error register (bit 0: generic error)
     od_.add({0x1017, 0, 2, true, true, o.heartbeat_ms});
+    od_.add({0x1018, 0, 1, true, false, 1});  // identity: highest sub-index
     od_.add({0x1018, 1, 4, true, false, o.vendor_id});
+    // The fixed PDO layout, readable so that a master can check it (DriveMaster does):
+    // communication parameters (COB-ID, transmission type 1: every SYNC) and mappings.
+    od_.add({0x1400, 0, 1, true, false, 2});
+    od_.add({0x1400, 1, 4, true, false, kRpdoBase[0] + node});
+    od_.add({0x1400, 2, 1, true, false, 1});
+    od_.add({0x1600, 0, 1, true, false, 2});
+    od_.add({0x1600, 1, 4, true, false, 0x60400010});  // controlword, 16 bits
+    od_.add({0x1600, 2, 4, true, false, 0x60710010});  // target torque, 16 bits
+    od_.add({0x1800, 0, 1, true, false, 2});
+    od_.add({0x1800, 1, 4, true, false, kTpdoBase[0] + node});
+    od_.add({0x1800, 2, 1, true, false, 1});
+    od_.add({0x1801, 0, 1, true, false, 2});
+    od_.add({0x1801, 1, 4, true, false, kTpdoBase[1] + node});
+    od_.add({0x1801, 2, 1, true, false, 1});
+    od_.add({0x1A00, 0, 1, true, false, 3});
+    od_.add({0x1A00, 1, 4, true, false, 0x60410010});  // statusword, 16 bits
+    od_.add({0x1A00, 2, 4, true, false, 0x60640020});  // position actual, 32 bits
+    od_.add({0x1A00, 3, 4, true, false, 0x60770010});  // torque actual, 16 bits
+    od_.add({0x1A01, 0, 1, true, false, 1});
+    od_.add({0x1A01, 1, 4, true, false, 0x606C0020});  // velocity actual, 32 bits
+    od_.add({0x6502, 0, 4, true, false, 0x00000200});  // supported drive modes: cyclic synchronous torque (bit 9)
     od_.add({kControlwordIndex, 0, 2, true, true, 0});
     od_.add({kStatuswordIndex, 0, 2, true, false, statusword_bits(DriveState::kSwitchOnDisabled)});
     od_.add({kModesOfOperationIndex, 0, 1, true, true, 0});
@@ -123,7 +150,7 @@ class SimDrive {
   /// they are silenced); the plant advances one cycle per SYNC.
   std::uint64_t syncs() const noexcept { return syncs_; }
   NmtState nmt() const noexcept { return nmt_; }
-  ObjectDictionary<16>& dictionary() noexcept { return od_; }
+  ObjectDictionary<kDictionarySize>& dictionary() noexcept { return od_; }
 
   // --- faults for tests
   void set_heartbeat_silent(bool silent) noexcept { heartbeat_silent_ = silent; }
@@ -139,6 +166,7 @@ class SimDrive {
     e.node = o_.node;
     e.error_code = emcy_code;
     e.error_register = 0x01;
+    set(0x1001, e.error_register);
     (void)bus_.send(emcy_frame(e));
     fault_pending_emcy_reset_ = true;
   }
@@ -165,6 +193,7 @@ class SimDrive {
       Emergency e;  // error reset
       e.node = o_.node;
       (void)bus_.send(emcy_frame(e));
+      set(0x1001, 0);
       fault_pending_emcy_reset_ = false;
     }
     state_ = next;
@@ -236,9 +265,9 @@ class SimDrive {
 
   can::CanBus& bus_;
   SimDriveOptions o_;
-  ObjectDictionary<16> od_;
-  ObjectDictionary<16> power_on_od_;
-  SdoServer<16> sdo_;
+  ObjectDictionary<kDictionarySize> od_;
+  ObjectDictionary<kDictionarySize> power_on_od_;
+  SdoServer<kDictionarySize> sdo_;
   NmtState nmt_ = NmtState::kBootUp;
   DriveState state_ = DriveState::kNotReadyToSwitchOn;
   std::uint16_t last_cw_ = 0;
