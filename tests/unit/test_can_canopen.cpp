@@ -364,8 +364,9 @@ TEST(Sdo, ClientAndServerTransferAndEveryRefusalIsItsCia301Abort) {
     EXPECT_STRNE(r.client.abort_text(), "unknown SDO abort code");
   }
   EXPECT_EQ(r.od.value(0x6041, 0), 0x0250U) << "a refused write changed nothing";
-  // a request the server cannot serve (a segmented download) is aborted, not ignored
-  Frame seg = frame(0x605, {0x21, 0x00, 0x20, 0x00, 0x10, 0, 0, 0});
+  // a request the server cannot serve (a block download, ccs 6) is aborted, not ignored
+  // (segmented transfers are served: test_canopen_sdo.cpp)
+  Frame seg = frame(0x605, {0xC2, 0x00, 0x20, 0x00, 0x10, 0, 0, 0});
   ASSERT_EQ(r.master.send(seg), BusStatus::kOk);
   Frame f{};
   while (r.sniffer.receive(f) == BusStatus::kOk) {
@@ -407,9 +408,19 @@ TEST(Sdo, AnUnansweredTransferTimesOutAndTheClientSendsTheAbort) {
   ASSERT_EQ(r.slave.send(canopen::sdo_upload_response(5, 0x6040, 0, 1, 2)), BusStatus::kOk);
   r.pump(2.001);
   EXPECT_TRUE(r.client.busy());
-  // a segmented answer (not served yet) is aborted by the client
+  // a segmented answer: the client asks for the first segment (CiA 301 §7.2.4.3.7, t = 0) ...
+  while (r.sniffer.receive(f) == BusStatus::kOk) {
+  }
   ASSERT_EQ(r.slave.send(frame(0x585, {0x41, 0x41, 0x60, 0x00, 0x20, 0, 0, 0})), BusStatus::kOk);
   r.pump(2.002);
+  EXPECT_TRUE(r.client.busy());
+  ASSERT_EQ(r.sniffer.receive(f), BusStatus::kOk);  // the test's frame
+  ASSERT_EQ(r.sniffer.receive(f), BusStatus::kOk);
+  EXPECT_EQ(can::standard_id(f), 0x605);
+  EXPECT_EQ(bytes(f), (std::vector<std::uint8_t>{0x60, 0, 0, 0, 0, 0, 0, 0}));
+  // ... and an expedited answer in its place is a command out of turn: the client aborts it
+  ASSERT_EQ(r.slave.send(canopen::sdo_upload_response(5, 0x6041, 0, 1, 2)), BusStatus::kOk);
+  r.pump(2.003);
   EXPECT_EQ(r.client.state(), SdoClient::State::kAborted);
   EXPECT_EQ(r.client.abort_code(), canopen::abort_code::kCommand);
 }

@@ -1,14 +1,16 @@
 #pragma once
 // CiA 301 (CANopen application layer) as frames: the predefined connection
 // set's identifiers, NMT commands, heartbeat and boot-up, EMCY, SYNC, and the
-// SDO protocol's expedited transfers and aborts, encoded and decoded. Pure
+// SDO protocol's expedited and segmented transfers and aborts (CiA 301
+// §7.2.4.3; block transfers are not here), encoded and decoded. Pure
 // functions on hal::can::Frame, noexcept and allocation-free, so both the
 // master and a simulated slave use the same code. Decoders check the frame's
-// identifier and length and return std::nullopt on anything else: a malformed
-// or foreign frame never becomes a value.
+// identifier, length and reserved command bits and return std::nullopt on
+// anything else: a malformed or foreign frame never becomes a value.
 
 #include "backdrive/hal/can/can_bus.hpp"
 
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 
@@ -99,25 +101,59 @@ inline std::optional<Emergency> decode_emcy(const Frame& f) noexcept {
   return e;
 }
 
-// ---- SDO (CiA 301 §7.2.4.3): the expedited transfers and the abort
+// ---- SDO (CiA 301 §7.2.4.3): expedited and segmented transfers, and the abort
+//
+// Byte 0 of every SDO frame is the command: the command specifier in bits 7-5
+// (ccs from the client on 600h + node, scs from the server on 580h + node),
+// then per specifier:
+//   initiate download  ccs 1  bit 4 x, n bits 3-2, e bit 1, s bit 0       (§7.2.4.3.3)
+//                      scs 3  bits 4-0 x                                  (response)
+//   download segment   ccs 0  t bit 4, n bits 3-1, c bit 0; 7 data bytes  (§7.2.4.3.4)
+//                      scs 1  t bit 4, bits 3-0 x                         (response)
+//   initiate upload    ccs 2  bits 4-0 x                                  (§7.2.4.3.6)
+//                      scs 2  bit 4 x, n bits 3-2, e bit 1, s bit 0       (response)
+//   upload segment     ccs 3  t bit 4, bits 3-0 x                         (§7.2.4.3.7)
+//                      scs 0  t bit 4, n bits 3-1, c bit 0; 7 data bytes  (response)
+//   abort              cs 4   bits 4-0 x; 4-byte abort code               (§7.2.4.3.17)
+// x bits are "not used, always 0": a frame with one set does not decode. An
+// initiate frame carries the multiplexer (index LE in bytes 1-2, sub-index in
+// byte 3) and its data or the transfer's size (LE, bytes 4-7, when s = 1); a
+// segment carries no multiplexer (it belongs to the one transfer open on that
+// SDO channel) and up to 7 bytes, the last n of its 7 data bytes unused.
+// The reserved data bytes of the frames that have no data (responses,
+// segment requests) are sent as 0 and not checked on receipt.
 
 /// What one SDO frame is, as the client (the master) sees the server's frames and the server the client's.
+/// (The segment kinds come after the initiate kinds and the abort, whose values are unchanged.)
 enum class SdoKind : std::uint8_t {
-  kDownloadRequest,    // client: write (expedited: data in the frame)
-  kDownloadResponse,   // server: written
-  kUploadRequest,      // client: read
-  kUploadResponse,     // server: the value (expedited) or the size of a segmented transfer
-  kAbort,              // either side: the transfer is aborted, with a CiA 301 abort code
+  kDownloadRequest,          // client, initiate download: expedited (data in the frame) or segmented (the size)
+  kDownloadResponse,         // server: initiate download answered (expedited: written)
+  kUploadRequest,            // client, initiate upload: read
+  kUploadResponse,           // server: the value (expedited) or the size of a segmented transfer
+  kAbort,                    // either side: the transfer is aborted, with a CiA 301 abort code
+  kDownloadSegmentRequest,   // client: one segment of a segmented download (toggle, data, last)
+  kDownloadSegmentResponse,  // server: that segment received (toggle)
+  kUploadSegmentRequest,     // client: the next segment of a segmented upload, please (toggle)
+  kUploadSegmentResponse,    // server: one segment of a segmented upload (toggle, data, last)
 };
+
+/// The largest number of data bytes one SDO segment carries (CiA 301 §7.2.4.3.4, §7.2.4.3.7).
+inline constexpr std::size_t kSdoSegmentBytes = 7;
 
 struct Sdo {
   SdoKind kind = SdoKind::kAbort;
   int node = 0;
-  std::uint16_t index = 0;
+  std::uint16_t index = 0;   // initiate frames and aborts only (a segment has no multiplexer: 0)
   std::uint8_t subindex = 0;
-  std::uint32_t value = 0;   // expedited data (little-endian, `size` bytes), or the abort code
+  std::uint32_t value = 0;   // expedited data (little-endian, `size` bytes), the abort code, or a segmented
+                             // initiate's size (when size_indicated)
   std::uint8_t size = 0;     // expedited data bytes (1..4; 0: size not indicated)
-  bool expedited = true;     // false: an upload response that opens a segmented transfer (value: its size)
+  bool expedited = true;     // false: an initiate (download request, upload response) that opens a segmented transfer
+  bool size_indicated = false;  // a segmented initiate with s = 1: `value` is the transfer's size in bytes
+  bool toggle = false;       // segments and segment responses/requests: the toggle bit t
+  bool last = false;         // a segment with data: c = 1, no more segments to follow
+  std::uint8_t data_len = 0;  // a segment with data: its data bytes (0..7; 7 − n)
+  std::uint8_t data[kSdoSegmentBytes] = {};
 };
 
 namespace detail {
@@ -134,6 +170,14 @@ inline std::uint32_t get_u32(const std::uint8_t* d, int bytes) noexcept {
   for (int i = 0; i < bytes; ++i) v |= static_cast<std::uint32_t>(d[4 + i]) << (8 * i);
   return v;
 }
+/// A segment with data (download segment request, upload segment response): t, n = 7 − bytes, c.
+inline Frame segment_frame(std::uint32_t id, bool toggle, const std::uint8_t* data, std::size_t n, bool last) noexcept {
+  const std::size_t len = data == nullptr ? 0 : (n > kSdoSegmentBytes ? kSdoSegmentBytes : n);
+  std::uint8_t d[8] = {static_cast<std::uint8_t>((toggle ? 0x10 : 0x00) | ((kSdoSegmentBytes - len) << 1) |
+                                                 (last ? 0x01 : 0x00))};
+  for (std::size_t i = 0; i < len; ++i) d[1 + i] = data[i];
+  return can::make_frame(id, d, 8);
+}
 }  // namespace detail
 
 /// Client → server: write `size` (1..4) bytes of `value` to index:subindex, expedited.
@@ -145,10 +189,34 @@ inline Frame sdo_download_request(int node, std::uint16_t index, std::uint8_t su
   detail::put_u32(d, n == 4 ? value : (value & ((1U << (8 * n)) - 1U)));
   return can::make_frame(kSdoRxBase + static_cast<std::uint32_t>(node), d, 8);
 }
+/// Client → server: open a segmented download of `size` bytes to index:subindex
+/// (CiA 301 §7.2.4.3.3: ccs 1, e = 0, s = 1, the size in bytes 4-7).
+inline Frame sdo_download_segmented_request(int node, std::uint16_t index, std::uint8_t sub,
+                                            std::uint32_t size) noexcept {
+  std::uint8_t d[8] = {0x21};
+  detail::put_multiplexer(d, index, sub);
+  detail::put_u32(d, size);
+  return can::make_frame(kSdoRxBase + static_cast<std::uint32_t>(node), d, 8);
+}
+/// Client → server: one segment of a segmented download, `n` (0..7) bytes of `data`; `last`: c = 1
+/// (CiA 301 §7.2.4.3.4: ccs 0, t, n = 7 − bytes, c).
+inline Frame sdo_download_segment(int node, bool toggle, const std::uint8_t* data, std::size_t n, bool last) noexcept {
+  return detail::segment_frame(kSdoRxBase + static_cast<std::uint32_t>(node), toggle, data, n, last);
+}
+/// Server → client: the download segment with toggle `toggle` received (CiA 301 §7.2.4.3.4: scs 1, t).
+inline Frame sdo_download_segment_response(int node, bool toggle) noexcept {
+  const std::uint8_t d[8] = {static_cast<std::uint8_t>(0x20 | (toggle ? 0x10 : 0x00))};
+  return can::make_frame(kSdoTxBase + static_cast<std::uint32_t>(node), d, 8);
+}
 /// Client → server: read index:subindex.
 inline Frame sdo_upload_request(int node, std::uint16_t index, std::uint8_t sub) noexcept {
   std::uint8_t d[8] = {0x40};  // ccs 2
   detail::put_multiplexer(d, index, sub);
+  return can::make_frame(kSdoRxBase + static_cast<std::uint32_t>(node), d, 8);
+}
+/// Client → server: the next segment of a segmented upload (CiA 301 §7.2.4.3.7: ccs 3, t).
+inline Frame sdo_upload_segment_request(int node, bool toggle) noexcept {
+  const std::uint8_t d[8] = {static_cast<std::uint8_t>(0x60 | (toggle ? 0x10 : 0x00))};
   return can::make_frame(kSdoRxBase + static_cast<std::uint32_t>(node), d, 8);
 }
 /// Server → client: written.
@@ -166,6 +234,20 @@ inline Frame sdo_upload_response(int node, std::uint16_t index, std::uint8_t sub
   detail::put_u32(d, n == 4 ? value : (value & ((1U << (8 * n)) - 1U)));
   return can::make_frame(kSdoTxBase + static_cast<std::uint32_t>(node), d, 8);
 }
+/// Server → client: index:subindex is uploaded in segments, `size` bytes in all
+/// (CiA 301 §7.2.4.3.6: scs 2, e = 0, s = 1, the size in bytes 4-7).
+inline Frame sdo_upload_segmented_response(int node, std::uint16_t index, std::uint8_t sub,
+                                           std::uint32_t size) noexcept {
+  std::uint8_t d[8] = {0x41};
+  detail::put_multiplexer(d, index, sub);
+  detail::put_u32(d, size);
+  return can::make_frame(kSdoTxBase + static_cast<std::uint32_t>(node), d, 8);
+}
+/// Server → client: one segment of a segmented upload, `n` (0..7) bytes of `data`; `last`: c = 1
+/// (CiA 301 §7.2.4.3.7: scs 0, t, n = 7 − bytes, c).
+inline Frame sdo_upload_segment(int node, bool toggle, const std::uint8_t* data, std::size_t n, bool last) noexcept {
+  return detail::segment_frame(kSdoTxBase + static_cast<std::uint32_t>(node), toggle, data, n, last);
+}
 /// Either side: abort with a CiA 301 abort code. `from_server`: on the server's identifier.
 inline Frame sdo_abort(int node, std::uint16_t index, std::uint8_t sub, std::uint32_t code, bool from_server) noexcept {
   std::uint8_t d[8] = {0x80};  // cs 4
@@ -174,10 +256,16 @@ inline Frame sdo_abort(int node, std::uint16_t index, std::uint8_t sub, std::uin
   return can::make_frame((from_server ? kSdoTxBase : kSdoRxBase) + static_cast<std::uint32_t>(node), d, 8);
 }
 
+/// True for the kinds whose frames carry the multiplexer (initiate frames and the abort).
+constexpr bool has_multiplexer(SdoKind k) noexcept {
+  return k == SdoKind::kDownloadRequest || k == SdoKind::kDownloadResponse || k == SdoKind::kUploadRequest ||
+         k == SdoKind::kUploadResponse || k == SdoKind::kAbort;
+}
+
 /// One SDO frame on either identifier (0x580 + node: from the server; 0x600 + node: from the
-/// client); nullopt for anything that is not a well-formed expedited transfer or abort.
-/// (Segmented and block transfers are for a later step: their frames decode as nullopt,
-/// except the upload response that opens a segmented transfer.)
+/// client); nullopt for anything that is not a well-formed expedited or segmented transfer's
+/// frame or an abort (CiA 301 §7.2.4.3): not 8 bytes, a reserved (x) command bit set, n given
+/// without s in an initiate, a command specifier of the other side or of a block transfer.
 inline std::optional<Sdo> decode_sdo(const Frame& f) noexcept {
   const int id = can::standard_id(f);
   if (id < 0 || f.len != 8) return std::nullopt;
@@ -187,10 +275,25 @@ inline std::optional<Sdo> decode_sdo(const Frame& f) noexcept {
   if (!valid_node(id & 0x7F)) return std::nullopt;
   Sdo s;
   s.node = id & 0x7F;
-  s.index = static_cast<std::uint16_t>(f.data[1] | (f.data[2] << 8));
-  s.subindex = f.data[3];
   const std::uint8_t cmd = f.data[0];
   const int cs = cmd >> 5;
+  // segments (CiA 301 §7.2.4.3.4, §7.2.4.3.7): no multiplexer
+  if (cs == 0) {  // a segment with data (download request, upload response): t, n, c
+    s.kind = from_server ? SdoKind::kUploadSegmentResponse : SdoKind::kDownloadSegmentRequest;
+    s.toggle = (cmd & 0x10) != 0;
+    s.last = (cmd & 0x01) != 0;
+    s.data_len = static_cast<std::uint8_t>(kSdoSegmentBytes - ((cmd >> 1) & 0x07));
+    for (std::size_t i = 0; i < s.data_len; ++i) s.data[i] = f.data[1 + i];
+    return s;
+  }
+  if ((from_server && cs == 1) || (!from_server && cs == 3)) {  // download segment response, upload segment request: t
+    if ((cmd & 0x0F) != 0) return std::nullopt;
+    s.kind = from_server ? SdoKind::kDownloadSegmentResponse : SdoKind::kUploadSegmentRequest;
+    s.toggle = (cmd & 0x10) != 0;
+    return s;
+  }
+  s.index = static_cast<std::uint16_t>(f.data[1] | (f.data[2] << 8));
+  s.subindex = f.data[3];
   const bool e = (cmd & 0x02) != 0, sz = (cmd & 0x01) != 0;
   const int n = (cmd >> 2) & 0x03;
   if (cs == 4) {  // abort, from either side
@@ -200,11 +303,17 @@ inline std::optional<Sdo> decode_sdo(const Frame& f) noexcept {
     return s;
   }
   if ((cs == 1 || cs == 2) && ((cmd & 0x10) != 0 || (!sz && n != 0))) return std::nullopt;  // reserved bit, n without s
-  if (!from_server && cs == 1) {  // initiate download
-    if (!e) return std::nullopt;  // segmented download: not yet
-    s.kind = SdoKind::kDownloadRequest;
-    s.size = static_cast<std::uint8_t>(sz ? 4 - n : 0);
-    s.value = detail::get_u32(f.data, sz ? 4 - n : 4);
+  if ((cs == 1 || cs == 2) && !e && n != 0) return std::nullopt;  // n is only for expedited data (§7.2.4.3.3)
+  if ((!from_server && cs == 1) || (from_server && cs == 2)) {  // initiate download request, initiate upload response
+    s.kind = from_server ? SdoKind::kUploadResponse : SdoKind::kDownloadRequest;
+    s.expedited = e;
+    if (e) {
+      s.size = static_cast<std::uint8_t>(sz ? 4 - n : 0);
+      s.value = detail::get_u32(f.data, sz ? 4 - n : 4);
+    } else {
+      s.size_indicated = sz;
+      s.value = sz ? detail::get_u32(f.data, 4) : 0;  // the segmented transfer's size, if indicated
+    }
     return s;
   }
   if (!from_server && cs == 2) {
@@ -217,19 +326,7 @@ inline std::optional<Sdo> decode_sdo(const Frame& f) noexcept {
     s.kind = SdoKind::kDownloadResponse;
     return s;
   }
-  if (from_server && cs == 2) {  // initiate upload response
-    s.kind = SdoKind::kUploadResponse;
-    s.expedited = e;
-    if (e) {
-      s.size = static_cast<std::uint8_t>(sz ? 4 - n : 0);
-      s.value = detail::get_u32(f.data, sz ? 4 - n : 4);
-    } else {
-      if (n != 0) return std::nullopt;
-      s.value = sz ? detail::get_u32(f.data, 4) : 0;  // the segmented transfer's size, if indicated
-    }
-    return s;
-  }
-  return std::nullopt;
+  return std::nullopt;  // a client's initiate upload response, block transfers (cs 5, 6), cs 7
 }
 
 /// The CiA 301 text of an SDO abort code (CiA 301 v4.2 Table 22); "unknown SDO abort code" otherwise.
