@@ -159,9 +159,18 @@ controller:
 hal:
   can_interface: can0
   bitrate: 1000000
+  # Two drives and the F/T sensor at 1 kHz take 806 us of each 1000 us cycle without stuffing, 970 us
+  # (97 %) with the worst-case stuffing of every frame: above the default 0.9 (without the sensor:
+  # 835 us). A 500 Hz loop, or the sensor on a bus of its own, restores the margin (docs/can.md, Bus load).
+  max_bus_load: 0.98
   heartbeat_ms: 20
   heartbeat_timeout_s: 0.05
   pdo_timeout_s: 0.01
   drives:
     - {node: 1, counts_per_rev: 1048576, gear_ratio: 1, rated_torque_Nm: 14, max_torque_per_mille: 1000}
     - {node: 2, counts_per_rev: 1048576, gear_ratio: 1, rated_torque_Nm: 14, max_torque_per_mille: 1000}
+  ft_sensor:                  # the handle's F/T sensor on the same bus (docs/can.md, F/T sensor on CAN)
+    force_id: 0x1A5           # Fx Fy Fz int16, sequence counter, status: 8 bytes on every SYNC
+    counts_per_N: 20          # 0.05 N per count, ±1638 N
+    axes: [x, y]              # the planar task's x and y are the sensor's x and y (sim.ft_sensor.yaw_deg 0)
+    synchronous: true         # timeout_s: pdo_timeout_s unless given

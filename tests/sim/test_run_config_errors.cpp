@@ -109,6 +109,37 @@ TEST(RunConfigErrors, SocketcanIsRefusedWithWhatIsMissing) {
   EXPECT_EQ(r.out.find("\"ticks\""), std::string::npos);
 }
 
+TEST(RunConfigErrors, AForceLawOnSocketcanNeedsTheFtSensor) {
+  // without hal.ft_sensor the CAN device measures no force: a law that needs it is refused, naming the section
+  const auto file = edited_manus("no_ft_sensor", [](YAML::Node& root) { root["hal"].remove("ft_sensor"); });
+  for (const char* law : {"nac", "force-feedback"}) {
+    const auto r = run_process({backdrive_run(), "--config", file.string(), "--hal", "socketcan", "--controller", law,
+                                "--can-interface", "bdnosuch0", "--duration", "1", "--lcm-url", "memq://"});
+    SCOPED_TRACE(law);
+    expect_refused(r, "hal.ft_sensor: missing: the law '" + std::string(law) + "' uses the handle's measured force");
+  }
+  // a law without the force is not refused for it (it gets as far as the bus, which this machine lacks)
+  auto r = run_process({backdrive_run(), "--config", file.string(), "--hal", "socketcan", "--controller", "simple",
+                        "--can-interface", "bdnosuch0", "--duration", "1", "--lcm-url", "memq://"});
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_EQ(r.err.find("hal.ft_sensor"), std::string::npos) << r.err;
+  // with the sensor (robots/manus.yaml as shipped) the force law is allowed as far as the bus too
+  r = run_process({backdrive_run(), "--config", source_path("robots/manus.yaml"), "--hal", "socketcan", "--controller",
+                   "nac", "--can-interface", "bdnosuch0", "--duration", "1", "--lcm-url", "memq://"});
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_EQ(r.err.find("hal.ft_sensor"), std::string::npos) << r.err;
+  EXPECT_TRUE(r.err.find("this kernel has no AF_CAN") != std::string::npos ||
+              r.err.find("no CAN interface 'bdnosuch0'") != std::string::npos)
+      << r.err;
+  // the simulated robot's sensor faults need the sensor too
+  const std::string simdrive = std::string(BACKDRIVE_BIN_DIR) + "/backdrive-simdrive";
+  r = run_process({simdrive, "--config", file.string(), "--can-interface", "bdnosuch0", "--fault", "ft_stop@1"});
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("ft_stop needs an F/T sensor"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("has no hal.ft_sensor section"), std::string::npos) << r.err;
+  fs::remove_all(file.parent_path());
+}
+
 TEST(SimdriveConfigErrors, BadFaultsAndMissingSectionsAreRefused) {
   const std::string simdrive = std::string(BACKDRIVE_BIN_DIR) + "/backdrive-simdrive";
   auto r = run_process({simdrive, "--help"});
@@ -119,7 +150,12 @@ TEST(SimdriveConfigErrors, BadFaultsAndMissingSectionsAreRefused) {
            {"melt:1@2", "unknown fault 'melt'"},
            {"emcy:x@2", "expected KIND:NODE@T"},
            {"emcy:1@-3", "T seconds >= 0"},
-           {"emcy:9@1", "node 9 is not a drive"}}) {
+           {"emcy:9@1", "node 9 is not a drive"},
+           {"ft_stop@soon", "expected ft_stop@T, T seconds >= 0"},
+           {"ft_saturate:1@2", "expected ft_saturate@T"},
+           {"ft_drop:0@1", "ft_drop:N@T drops the frames of N >= 1 SYNCs"},
+           {"delay_pdos:1@2", "expected delay_pdos:NODE:MS@T, 0 < MS <= 1000"},
+           {"delay_pdos:1:0@2", "0 < MS <= 1000"}}) {
     r = run_process({simdrive, "--config", source_path("robots/manus.yaml"), "--can-interface", "vcan0", "--fault", fault});
     EXPECT_EQ(r.status, 2) << fault;
     EXPECT_NE(r.err.find(needle), std::string::npos) << fault << ": " << r.err;
@@ -127,6 +163,27 @@ TEST(SimdriveConfigErrors, BadFaultsAndMissingSectionsAreRefused) {
   r = run_process({simdrive, "--config", source_path("robots/motus.yaml")});
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("hal: missing"), std::string::npos) << r.err;
+  // a well-formed delay gets as far as the interface
+  r = run_process({simdrive, "--config", source_path("robots/manus.yaml"), "--can-interface", "bdnosuch0", "--fault",
+                   "delay_pdos:1:5@2"});
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(r.err.find("this kernel has no AF_CAN") != std::string::npos ||
+              r.err.find("no CAN interface 'bdnosuch0'") != std::string::npos)
+      << r.err;
+  // a script: each line a --fault spec; an error names the file and the line
+  const auto script = std::filesystem::temp_directory_path() / "backdrive_test_fault_script.txt";
+  {
+    std::ofstream out(script);
+    out << "# a campaign\nheartbeat_stop:1@2.0   # the first drive's heartbeat\n\n  emcy:2@3\nmelt:1@4\n";
+  }
+  r = run_process({simdrive, "--config", source_path("robots/manus.yaml"), "--can-interface", "vcan0", "--fault-script",
+                   script.string()});
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find(script.string() + ": line 5: unknown fault 'melt'"), std::string::npos) << r.err;
+  r = run_process({simdrive, "--config", source_path("robots/manus.yaml"), "--fault-script", "/nonexistent/faults"});
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("/nonexistent/faults"), std::string::npos) << r.err;
+  std::filesystem::remove(script);
 }
 
 TEST(RunConfigErrors, BadCommandLine) {

@@ -19,6 +19,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
 #include <numbers>
 #include <random>
@@ -125,6 +126,7 @@ struct World final : canopen::CanClock {
   double t = 0.0;
   int torque_while_disabled = 0;  // the largest |torque| a drive applied while the device was not active
   bool device_active = false;
+  std::function<void()> after_step;  // another node's turn after the drives' (set outside the loop)
 
   World() {
     drive1.power_on(0.0);
@@ -135,6 +137,7 @@ struct World final : canopen::CanClock {
     t += seconds;
     drive1.step(t);
     drive2.step(t);
+    if (after_step) after_step();
     note();
   }
   void note() {
@@ -310,6 +313,61 @@ TEST(CanopenDevice, ReadAndWriteAllocateNothingAlsoWhenADriveFaults) {
   alloc::all_threads.store(false);
   EXPECT_EQ(alloc::count.load() - before, 0) << "allocations in 200 ticks of read, write and the simulated drives";
   EXPECT_NE(std::string(r.device->status_text()).find("EMCY 2310h"), std::string::npos);
+}
+
+TEST(CanopenDevice, ReadAndWriteAllocateNothingWithAnFtSensorAlsoWhenItLosesFramesAndSaturates) {
+  // The sensor of hal.ft_sensor (ft_sensor.hpp) on a fourth endpoint, answering each SYNC as a TPDO does.
+  World w;
+  CanHalConfig c = canopen::parse_can_hal_config(
+      std::string(kTwoDrives) + "  max_bus_load: 0.98\n  ft_sensor: {force_id: 0x1A5, counts_per_N: 20, axes: [-y, x]}\n",
+      "test.yaml");
+  can::LoopbackBus::Endpoint& sensor_port = w.bus.connect();
+  Device2 d(w.master_port, c, 0.001, w);
+  std::uint64_t syncs = 0;
+  std::uint8_t seq = 0;
+  std::uint8_t status = 0;
+  int k = 0;
+  w.after_step = [&] {
+    if (w.drive1.syncs() == syncs) return;
+    syncs = w.drive1.syncs();  // the sensor's answer to this SYNC
+    canopen::FtFrame f;
+    f.counts[0] = static_cast<std::int16_t>(10 * k);
+    f.counts[1] = -40;
+    f.sequence = seq++;
+    f.status = status;
+    if (k != 50 && k != 51) (void)sensor_port.send(canopen::encode_ft_frame(0x1A5, f));  // two lost
+  };
+  Device2::MeasurementT m;
+  auto tick = [&](int tick_index) {
+    k = tick_index;
+    const hal::Status st = d.read(m);
+    (void)d.write(Device2::CommandT{});
+    w.wait_s(0.001);
+    return st;
+  };
+  ASSERT_EQ(d.activate(), hal::Status::kOk) << d.status_text();
+  for (int i = 0; i < 5; ++i) ASSERT_EQ(tick(i), hal::Status::kOk) << d.status_text();
+  const std::uint64_t foreign = d.foreign_frames();  // the bring-up's early PDOs
+  namespace alloc = backdrive::test::alloc;
+  const long before = alloc::count.load();
+  alloc::all_threads.store(true);
+  int errors = 0;
+  std::uint64_t foreign_until_the_fault = 0;  // after it the stopped drives' PDOs are foreign
+  for (int i = 5; i < 205; ++i) {
+    if (i == 150) {
+      status = canopen::kFtStatusOverload;
+      foreign_until_the_fault = d.foreign_frames();
+    }
+    errors += tick(i) == hal::Status::kOk ? 0 : 1;
+  }
+  alloc::all_threads.store(false);
+  EXPECT_EQ(alloc::count.load() - before, 0) << "allocations in 200 ticks of read and write with an F/T sensor";
+  EXPECT_TRUE(m.has_force);
+  EXPECT_DOUBLE_EQ(m.force_sensor[0], 2.0);  // −Fy: 40 counts at 20 per newton
+  EXPECT_EQ(d.sensor_lost_frames(), 2U);
+  EXPECT_EQ(foreign_until_the_fault, foreign) << "the sensor's frames are not foreign";
+  EXPECT_EQ(errors, 205 - 151) << "from the read of the first frame with the overload bit";
+  EXPECT_NE(std::string(d.status_text()).find("F/T sensor: saturated"), std::string::npos) << d.status_text();
 }
 
 TEST(CanopenDevice, RandomFramesOnTheBusAreCountedAndEndInAContinuedRunOrASafeStop) {

@@ -103,6 +103,7 @@ TEST(DriveMaster, BringsTheDriveToOperationEnabledAndTheTorqueFlows) {
   EXPECT_EQ(r.drive.commanded_torque_per_mille(), 200) << "from the SYNC after it is operational";
   EXPECT_LT(cycles, 100) << "ms";
   EXPECT_EQ(r.drive.dictionary().value(0x1017, 0), 20U) << "the master's heartbeat period written";
+  EXPECT_STREQ(r.master.device_name(), "backdrive-simdrive") << "1008h, read by a segmented upload";
   r.drive.set_actual(-4242, 77, 12);
   r.run(0.1, 200);
   EXPECT_TRUE(r.master.operational()) << r.master.text();
@@ -118,6 +119,109 @@ TEST(DriveMaster, BringsTheDriveToOperationEnabledAndTheTorqueFlows) {
   EXPECT_EQ(r.drive.commanded_torque_per_mille(), -1000);
 }
 
+TEST(DriveMaster, WritesItsPdoLayoutIntoADriveMappedOtherwiseAndSwitchesTheOtherPdosOff) {
+  Rig r;
+  auto& od = r.drive.dictionary();
+  // the drive's own power-on mapping is not backdrive's: TPDO1 carries the statusword only, TPDO3 is on
+  ASSERT_EQ(od.value(0x1A00, 0), 1U);
+  ASSERT_EQ(od.value(0x1802, 1).value_or(0) & canopen::kPdoNotValid, 0U);
+  r.drive.power_on(0.0);
+  r.master.begin(0.0);
+  for (int k = 0; k < 1000 && !r.master.operational() && r.master.phase() != DriveMaster::Phase::kFailed; ++k) r.cycle(0);
+  ASSERT_TRUE(r.master.operational()) << r.master.text();
+  for (const canopen::PdoLayout& p : canopen::kCyclicTorquePdos) {
+    SCOPED_TRACE(p.name);
+    EXPECT_EQ(od.value(p.communication_index(), 1), p.cob_id(Rig::kNode)) << "valid, at the predefined COB-ID";
+    EXPECT_EQ(od.value(p.communication_index(), 2), 1U) << "every SYNC";
+    ASSERT_EQ(od.value(p.mapping_index(), 0), static_cast<std::uint32_t>(p.count));
+    for (int i = 0; i < p.count; ++i) {
+      EXPECT_EQ(od.value(p.mapping_index(), static_cast<std::uint8_t>(i + 1)), p.entries[static_cast<std::size_t>(i)].word());
+    }
+  }
+  for (const canopen::PdoLayout& p : canopen::kUnusedPdos) {
+    EXPECT_NE(od.value(p.communication_index(), 1).value_or(0) & canopen::kPdoNotValid, 0U) << p.name << " switched off";
+  }
+  // in operation the drive sends TPDO1 and TPDO2 on each SYNC and nothing else
+  can::Frame f{};
+  while (r.sniffer.receive(f) == can::BusStatus::kOk) {
+  }
+  const std::uint64_t sent = r.drive.tpdos_sent();
+  int tpdo3 = 0;
+  for (int k = 0; k < 10; ++k) {
+    r.now += 0.001;
+    (void)r.port.send(canopen::sync_frame());
+    r.drive.step(r.now);
+    while (r.sniffer.receive(f) == can::BusStatus::kOk) tpdo3 += can::standard_id(f) == 0x380 + Rig::kNode ? 1 : 0;
+  }
+  EXPECT_EQ(r.drive.tpdos_sent() - sent, 20U);
+  EXPECT_EQ(tpdo3, 0);
+}
+
+TEST(DriveMaster, ADriveWithFewerPdosIsBroughtUpAndOneThatRefusesTheProcedureIsNamed) {
+  {
+    can::LoopbackBus bus;  // a drive with two RPDOs and two TPDOs, and a short name (an expedited upload): RPDO3-4 and TPDO3-4 do not exist to switch off
+    auto& port = bus.connect();
+    auto& drive_port = bus.connect();
+    canopen::SimDriveOptions o{Rig::kNode, 100, 0xBD};
+    o.pdos = 2;
+    canopen::SimDrive drive(drive_port, o);
+    ASSERT_FALSE(drive.dictionary().value(0x1802, 1).has_value());
+    drive.dictionary().add(canopen::ObjectEntry::text(0x1008, 0, "EPOS\x01"));
+    drive.keep_as_power_on();
+    DriveMaster master(port, Rig::config());
+    drive.power_on(0.0);
+    master.begin(0.0);
+    double now = 0.0;
+    for (int k = 0; k < 1000 && !master.operational() && master.phase() != DriveMaster::Phase::kFailed; ++k) {
+      now += 0.001;
+      (void)port.send(canopen::sync_frame());
+      master.note_sync(now);
+      drive.step(now);
+      can::Frame f{};
+      while (port.receive(f) == can::BusStatus::kOk) master.on_frame(f, now);
+      master.poll(now);
+      (void)master.write_cycle(0);
+      drive.step(now);
+    }
+    EXPECT_TRUE(master.operational()) << master.text();
+    EXPECT_STREQ(master.device_name(), "EPOS?") << "5 bytes, segmented; the control character shown as '?'";
+  }
+  {
+    Rig r;  // a 64-byte name (the most the client and SimDrive hold): read whole, 47 characters kept
+    std::string name(64, 'n');
+    r.drive.dictionary().add(canopen::ObjectEntry::text(0x1008, 0, (name + "LONG").c_str()));
+    const canopen::ObjectEntry* kept = r.drive.dictionary().find(0x1008, 0);
+    ASSERT_NE(kept, nullptr);
+    ASSERT_EQ(static_cast<int>(kept->size), 64) << "the server keeps 64 of them";
+    r.drive.keep_as_power_on();
+    r.drive.power_on(0.0);
+    r.master.begin(0.0);
+    r.run(0.2, 0);
+    EXPECT_TRUE(r.master.operational()) << r.master.text();
+    EXPECT_STREQ(r.master.device_name(), std::string(47, 'n').c_str()) << "64 bytes fit the client; 47 are kept";
+  }
+  {
+    Rig r;  // a 1008h the drive refuses to read (an abort): the name stays empty, the bring-up goes on
+    r.drive.dictionary().add(canopen::ObjectEntry::text(0x1008, 0, "hidden", false, true));
+    r.drive.keep_as_power_on();
+    r.drive.power_on(0.0);
+    r.master.begin(0.0);
+    r.run(0.2, 0);
+    EXPECT_TRUE(r.master.operational()) << r.master.text();
+    EXPECT_STREQ(r.master.device_name(), "");
+  }
+  {
+    Rig r;  // a TPDO1 COB-ID that the drive will not switch off: its mapping cannot change
+    r.drive.dictionary().add({0x1800, 1, 4, true, false, 0x184});
+    r.drive.keep_as_power_on();  // survives the master's reset communication
+    r.drive.power_on(0.0);
+    r.master.begin(0.0);
+    r.run(0.3, 0);
+    EXPECT_TRUE(r.said("SDO write 1800h:01 (TPDO1: switching the PDO off to map it): attempt to write a read-only object"))
+        << r.master.text();
+  }
+}
+
 TEST(DriveMaster, EachFailedBringUpSaysWhichNodeWhichStepAndWhyAndNoTorqueIsApplied) {
   {
     Rig r;  // the drive is not powered
@@ -129,6 +233,7 @@ TEST(DriveMaster, EachFailedBringUpSaysWhichNodeWhichStepAndWhyAndNoTorqueIsAppl
   {
     Rig r;  // a CiA 401 I/O module, not a drive
     r.drive.dictionary().add({0x1000, 0, 4, true, false, 0x00000191});
+    r.drive.keep_as_power_on();  // survives the master's reset communication
     r.drive.power_on(0.0);
     r.master.begin(0.0);
     r.run(0.3, 200);
@@ -139,38 +244,50 @@ TEST(DriveMaster, EachFailedBringUpSaysWhichNodeWhichStepAndWhyAndNoTorqueIsAppl
   {
     Rig r;  // the mode cannot be written
     r.drive.dictionary().add({0x6060, 0, 1, true, false, 0});
+    r.drive.keep_as_power_on();  // survives the master's reset communication
     r.drive.power_on(0.0);
     r.master.begin(0.0);
     r.run(0.3, 200);
     EXPECT_EQ(r.master.phase(), DriveMaster::Phase::kFailed);
-    EXPECT_TRUE(r.said("configure: SDO write 6060h:00: attempt to write a read-only object")) << r.master.text();
+    EXPECT_TRUE(r.said("configure: SDO write 6060h:00 (the mode of operation (cyclic synchronous torque)): attempt to write "
+                       "a read-only object (06010002h)"))
+        << r.master.text();
   }
   {
-    Rig r;  // a drive mapped otherwise: TPDO1 carries the velocity where the position belongs
+    Rig r;  // a drive whose TPDO1 mapping is fixed (read-only) and holds the velocity where the position belongs
     r.drive.dictionary().add({0x1A00, 2, 4, true, false, 0x606C0020});
+    r.drive.keep_as_power_on();  // survives the master's reset communication
     r.drive.power_on(0.0);
     r.master.begin(0.0);
     r.run(0.3, 200);
     EXPECT_EQ(r.master.phase(), DriveMaster::Phase::kFailed);
-    EXPECT_TRUE(r.said("node 4: configure: 1A00h:02 = 606C0020h, expected TPDO1 byte 2: position actual 6064h, 32 bits"))
+    EXPECT_TRUE(r.said("node 4: configure: SDO write 1A00h:02 (TPDO1: mapping position actual 6064h:00, 32 bits): "
+                       "attempt to write a read-only object (06010002h)"))
         << r.master.text();
     EXPECT_EQ(r.max_drive_torque, 0);
   }
   {
-    Rig r;  // a TPDO sent on an event, not on every SYNC
+    Rig r;  // a TPDO that can only be sent on an event, not on every SYNC
     r.drive.dictionary().add({0x1800, 2, 1, true, false, 0xFF});
+    r.drive.keep_as_power_on();  // survives the master's reset communication
     r.drive.power_on(0.0);
     r.master.begin(0.0);
     r.run(0.3, 200);
-    EXPECT_TRUE(r.said("1800h:02 = 000000FFh, expected TPDO1 on every SYNC (transmission type 1)")) << r.master.text();
+    EXPECT_TRUE(r.said("SDO write 1800h:02 (TPDO1: its transmission type (synchronous)): attempt to write a read-only "
+                       "object (06010002h)"))
+        << r.master.text();
   }
   {
-    Rig r;  // an RPDO whose COB-ID is marked not valid (bit 31)
-    r.drive.dictionary().add({0x1400, 1, 4, true, false, 0x80000204});
+    Rig r;  // a drive that cannot map the torque actual value: the drive's own abort code, named
+    r.drive.dictionary().add({0x6077, 0, 1, true, false, 0});  // an 8-bit object: a 16-bit mapping of it is refused
+    r.drive.keep_as_power_on();  // survives the master's reset communication
     r.drive.power_on(0.0);
     r.master.begin(0.0);
     r.run(0.3, 200);
-    EXPECT_TRUE(r.said("1400h:01 = 80000204h, expected RPDO1 valid at 200h + node")) << r.master.text();
+    EXPECT_TRUE(r.said("SDO write 1A00h:03 (TPDO1: mapping torque actual 6077h:00, 16 bits): object cannot be mapped to "
+                       "the PDO (06040041h)"))
+        << r.master.text();
+    EXPECT_EQ(r.max_drive_torque, 0);
   }
   {
     Rig r;  // the drive will not enable
@@ -229,7 +346,11 @@ TEST(DriveMaster, ALostHeartbeatAnEmcyAStopAResetOrLostPdosInOperationAreFaultsA
     } else if (kind == 1) {
       EXPECT_TRUE(r.said("EMCY 2310h")) << r.master.text();
       EXPECT_LE(r.now - t_fault, 0.002);
-    } else if (kind == 2 || kind == 3) {
+    } else if (kind == 2) {
+      // a stopped node sends no PDOs: whichever comes first, the lost TPDO1 (10 ms) or its heartbeat (20 ms period)
+      EXPECT_TRUE(r.said("no longer NMT operational") || r.said("no status PDO")) << r.master.text();
+      EXPECT_LE(r.now - t_fault, r.said("no status PDO") ? 0.012 : 0.03);
+    } else if (kind == 3) {
       EXPECT_TRUE(r.said("no longer NMT operational")) << r.master.text();
       EXPECT_LE(r.now - t_fault, 0.03) << "its next heartbeat (20 ms, or the boot-up at once)";
     } else {

@@ -2,7 +2,8 @@
 // CiA 306 electronic data sheet, against the dictionary SimDrive builds: the
 // same objects and sub-indices both ways, each with the same access, size and
 // power-on value ($NODEID resolved), and the EDS's own bookkeeping consistent
-// (the object lists, SubNumber, the PDO counts). A drive that changes without
+// (the object lists, SubNumber, the PDO counts), PDOMapping set exactly on
+// the objects the drive maps. A drive that changes without
 // its EDS, or an EDS edited on its own, fails here.
 
 #include "backdrive/hal/can/can_bus.hpp"
@@ -110,10 +111,19 @@ TEST(SimDriveEds, DescribesExactlyTheSimulatedDrivesDictionary) {
     const auto& var = eds.at(name);
     SCOPED_TRACE("[" + name + "] " + var.at("PARAMETERNAME"));
     EXPECT_EQ(number(var.at("OBJECTTYPE"), kNode), 0x7U);
+    EXPECT_TRUE(e.readable);
+    if (e.is_bytes()) {  // a VISIBLE_STRING (1008h, 1009h), read by a segmented upload
+      EXPECT_EQ(number(var.at("DATATYPE"), kNode), 0x0009U);
+      EXPECT_EQ(var.at("ACCESSTYPE"), e.writable ? "rw" : "const");
+      EXPECT_EQ(var.at("DEFAULTVALUE"), std::string(reinterpret_cast<const char*>(e.bytes), e.size));
+      continue;
+    }
     EXPECT_EQ(data_type_size(number(var.at("DATATYPE"), kNode)), e.size);
     EXPECT_EQ(var.at("ACCESSTYPE"), e.writable ? "rw" : "ro");
-    EXPECT_TRUE(e.readable);
     EXPECT_EQ(number(var.at("DEFAULTVALUE"), kNode), e.value) << "the power-on value";
+    const bool mappable = canopen::SimDrive::mappable(true, e.index, e.subindex) ||
+                          canopen::SimDrive::mappable(false, e.index, e.subindex);
+    EXPECT_EQ(var.at("PDOMAPPING"), mappable ? "1" : "0") << "PDOMapping is what the drive maps";
   }
 
   // the EDS -> the dictionary: no object or sub-index the drive does not have

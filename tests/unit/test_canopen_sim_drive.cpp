@@ -14,7 +14,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <initializer_list>
 #include <optional>
+#include <vector>
 
 namespace {
 
@@ -90,6 +93,18 @@ struct Master {
     EXPECT_EQ(port.send(can::make_frame(canopen::kRpdoBase[0] + kNode, d, 4)), BusStatus::kOk);
     last_cw = cw;
   }
+  /// A PDO mapped: communication parameter `comm` (1400h.. or 1800h..), its mapping at comm + 200h.
+  void map(std::uint16_t comm, std::uint32_t cob, std::initializer_list<std::uint32_t> objects) {
+    using S = canopen::SdoClient::State;
+    const auto mapping = static_cast<std::uint16_t>(comm + 0x200);
+    ASSERT_EQ(transfer(false, comm, 1, 0x80000000U | cob, 4), S::kDone);
+    ASSERT_EQ(transfer(false, comm, 2, 1, 1), S::kDone);
+    ASSERT_EQ(transfer(false, mapping, 0, 0, 1), S::kDone);
+    std::uint8_t sub = 1;
+    for (std::uint32_t o : objects) ASSERT_EQ(transfer(false, mapping, sub++, o, 4), S::kDone);
+    ASSERT_EQ(transfer(false, mapping, 0, static_cast<std::uint32_t>(objects.size()), 1), S::kDone);
+    ASSERT_EQ(transfer(false, comm, 1, cob, 4), S::kDone);
+  }
   /// Boot-up, identity, configuration, NMT start.
   void bring_up() {
     heartbeat.start(now);
@@ -103,6 +118,10 @@ struct Master {
     ASSERT_EQ(transfer(false, canopen::kModesOfOperationIndex, 0, 10, 1), canopen::SdoClient::State::kDone);
     ASSERT_EQ(transfer(true, 0x6061, 0), canopen::SdoClient::State::kDone);
     ASSERT_EQ(sdo.value(), 10U) << "the mode display follows 6060h";
+    // the PDOs by CiA 301's procedure: off, type, mapping cleared, objects, count, on
+    map(0x1400, 0x200 + kNode, {0x60400010, 0x60710010});
+    map(0x1800, 0x180 + kNode, {0x60410010, 0x60640020, 0x60770010});
+    ASSERT_EQ(transfer(false, 0x1802, 1, 0x80000000U | (0x380 + kNode), 4), canopen::SdoClient::State::kDone) << "TPDO3 off";
     ASSERT_EQ(port.send(canopen::nmt_frame(canopen::NmtCommand::kStart, kNode)), BusStatus::kOk);
     wait(0.03);
     ASSERT_EQ(heartbeat.state(kNode), canopen::NmtState::kOperational);
@@ -213,6 +232,81 @@ TEST(SimDrive, ASilentHeartbeatARefusedEnableAndAStoppedNode) {
     m.cycle(100);
     EXPECT_EQ(m.tpdo1, before) << "nor PDOs";
   }
+}
+
+TEST(SimDrive, ItsPdoParametersChangeOnlyAsCia301AllowsEachRefusalWithItsAbortCode) {
+  using S = canopen::SdoClient::State;
+  Master m;
+  m.heartbeat.start(0.0);
+  m.drive.power_on(0.0);
+  m.wait(0.002);
+  auto refused = [&](std::uint16_t index, std::uint8_t sub, std::uint32_t value, int size) -> std::uint32_t {
+    const S st = m.transfer(false, index, sub, value, size);
+    return st == S::kAborted ? m.sdo.abort_code() : 0U;
+  };
+  EXPECT_EQ(refused(0x1A00, 0, 0, 1), 0x08000022U) << "TPDO1 is valid: its mapping is not changed";
+  EXPECT_EQ(refused(0x1A00, 1, 0x60640020, 4), 0x08000022U) << "its count is not 0";
+  EXPECT_EQ(refused(0x1800, 1, 0x190, 4), 0x06090030U) << "a valid PDO's identifier does not change";
+  EXPECT_EQ(refused(0x1800, 1, 0x20000185U, 4), 0x06090030U) << "29-bit identifiers are not supported";
+  EXPECT_EQ(refused(0x1800, 2, 255, 1), 0x06090030U) << "event-driven TPDOs are not simulated";
+  ASSERT_EQ(refused(0x1800, 1, 0x80000183U, 4), 0U) << "switched off";
+  ASSERT_EQ(refused(0x1A00, 0, 0, 1), 0U) << "mapping cleared";
+  EXPECT_EQ(refused(0x1A00, 1, 0x10000020, 4), 0x06040041U) << "1000h is not mappable";
+  EXPECT_EQ(refused(0x1A00, 1, 0x60640010, 4), 0x06040041U) << "6064h is 32 bits, not 16";
+  EXPECT_EQ(refused(0x1A00, 1, 0x60400010, 4), 0x06040041U) << "the controlword is an RPDO's";
+  EXPECT_EQ(refused(0x1A00, 5, 0x60410010, 4), 0x06090011U) << "it maps 4 objects at most";
+  for (std::uint8_t sub = 1; sub <= 3; ++sub) ASSERT_EQ(refused(0x1A00, sub, 0x60640020, 4), 0U);
+  EXPECT_EQ(refused(0x1A00, 0, 3, 1), 0x06040042U) << "96 bits do not fit a frame";
+  EXPECT_EQ(refused(0x1A00, 0, 5, 1), 0x06090031U);
+  ASSERT_EQ(refused(0x1A00, 2, 0x60410010, 4), 0U);
+  ASSERT_EQ(refused(0x1A00, 3, 0x60770010, 4), 0U);
+  ASSERT_EQ(refused(0x1A00, 0, 3, 1), 0U) << "position, statusword, torque actual: 64 bits";
+  ASSERT_EQ(refused(0x1800, 2, 2, 1), 0U) << "every 2nd SYNC";
+  ASSERT_EQ(refused(0x1800, 1, 0x183, 4), 0U) << "switched on";
+  ASSERT_EQ(m.transfer(false, 0x1801, 1, 0x80000283U, 4), S::kDone);  // TPDO2 and TPDO3 off
+  ASSERT_EQ(m.transfer(false, 0x1802, 1, 0x80000383U, 4), S::kDone);
+  ASSERT_EQ(m.port.send(canopen::nmt_frame(canopen::NmtCommand::kStart, Master::kNode)), BusStatus::kOk);
+  m.drive.set_actual(0x01020304, 0, -2);
+  can::LoopbackBus::Endpoint& sniffer = m.bus.connect();
+  std::vector<Frame> seen;
+  auto syncs = [&](int n) {
+    for (int k = 0; k < n; ++k) {
+      ASSERT_EQ(m.port.send(canopen::sync_frame()), BusStatus::kOk);
+      m.wait(0.001);
+      Frame f{};
+      while (sniffer.receive(f) == BusStatus::kOk) {
+        if ((can::standard_id(f) & 0x780) >= 0x180 && (can::standard_id(f) & 0x780) <= 0x480) seen.push_back(f);
+      }
+    }
+  };
+  syncs(6);
+  ASSERT_EQ(seen.size(), 3U) << "TPDO1 alone, on every 2nd SYNC";
+  const Frame& t = seen.back();
+  EXPECT_EQ(can::standard_id(t), 0x183);
+  ASSERT_EQ(t.len, 8);
+  const std::uint8_t expect[8] = {0x04, 0x03, 0x02, 0x01, 0x40, 0x00, 0xFE, 0xFF};  // position, statusword, torque
+  for (int i = 0; i < 8; ++i) EXPECT_EQ(t.data[i], expect[i]) << "byte " << i;
+  // late TPDOs: each SYNC's answer 3 ms after it
+  seen.clear();
+  m.drive.set_pdo_delay(0.003);
+  ASSERT_EQ(m.port.send(canopen::sync_frame()), BusStatus::kOk);
+  m.wait(0.001);
+  ASSERT_EQ(m.port.send(canopen::sync_frame()), BusStatus::kOk);  // the 8th: answered
+  m.wait(0.002);
+  Frame f{};
+  while (sniffer.receive(f) == BusStatus::kOk) seen.push_back(f);
+  EXPECT_TRUE(std::none_of(seen.begin(), seen.end(), [](const Frame& x) { return can::standard_id(x) == 0x183; }))
+      << "not yet: 2 ms after its SYNC";
+  m.wait(0.0015);
+  while (sniffer.receive(f) == BusStatus::kOk) seen.push_back(f);
+  EXPECT_EQ(std::count_if(seen.begin(), seen.end(), [](const Frame& x) { return can::standard_id(x) == 0x183; }), 1);
+  // an RPDO shorter than its mapping is not processed: EMCY 8210h
+  m.emcy.reset();
+  const std::uint8_t cw[1] = {0x06};
+  ASSERT_EQ(m.port.send(can::make_frame(0x200 + Master::kNode, cw, 1)), BusStatus::kOk);
+  m.wait(0.001);
+  ASSERT_TRUE(m.emcy.has_value());
+  EXPECT_EQ(m.emcy->error_code, 0x8210);
 }
 
 }  // namespace

@@ -22,7 +22,10 @@
 #include "lcm_log.hpp"
 #include "process.hpp"
 
+#include <pthread.h>
+#include <sched.h>
 #include <sys/wait.h>
+#include <time.h>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -188,14 +191,91 @@ PathRun run_path(const std::string& name, double duration_s, const std::string& 
   return r;
 }
 
+/// How well the emulated machine keeps a 1 kHz period: the mean lateness [µs] of 2000
+/// absolute 1 ms wake-ups of a SCHED_FIFO 80 thread on CPU 1 (the loop's priority and CPU),
+/// as cyclictest measures it. Measured once per suite, before the path runs.
+double wake_latency_us() {
+  static const double mean = [] {
+    double sum = 0.0;
+    int n = 0;
+    std::vector<double> lates;
+    lates.reserve(2000);
+    std::thread t([&] {
+      sched_param sp{};
+      sp.sched_priority = 80;
+      const bool fifo = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
+      cpu_set_t cpus;
+      CPU_ZERO(&cpus);
+      CPU_SET(1, &cpus);
+      const bool pinned = pthread_setaffinity_np(pthread_self(), sizeof cpus, &cpus) == 0;
+      std::printf("[can path] wake-up probe: %s, %s\n", fifo ? "SCHED_FIFO 80" : "SCHED_FIFO refused (normal priority)",
+                  pinned ? "CPU 1" : "not pinned");
+      timespec next{};
+      clock_gettime(CLOCK_MONOTONIC, &next);
+      for (int i = 0; i < 2000; ++i) {
+        next.tv_nsec += 1'000'000;
+        if (next.tv_nsec >= 1'000'000'000) {
+          next.tv_nsec -= 1'000'000'000;
+          ++next.tv_sec;
+        }
+        clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
+        timespec now{};
+        clock_gettime(CLOCK_MONOTONIC, &now);
+        const double late = 1e6 * static_cast<double>(now.tv_sec - next.tv_sec) + 1e-3 * static_cast<double>(now.tv_nsec - next.tv_nsec);
+        sum += late;
+        lates.push_back(late);
+        ++n;
+      }
+    });
+    t.join();
+    if (n == 0) return 1e9;
+    std::sort(lates.begin(), lates.end());
+    std::printf("[can path] wake-up probe: late by mean %.0f, p50 %.0f, p99 %.0f, max %.0f us over %d periods\n", sum / n,
+                lates[lates.size() / 2], lates[lates.size() * 99 / 100], lates.back(), n);
+    return sum / n;
+  }();
+  return mean;
+}
+
+// The path's tests hold a 1 kHz loop, its drives and a witness on two emulated
+// CPUs, and their bounds are times. On the machine of 2026-12-22 (a VM boot of
+// 14 s, twice the 7 s measured before) a bare 1 kHz wake-up in the VM was
+// 274-305 µs late on average (cyclictest, and this probe), and every timed
+// path test ended on stalls the emulator caused (PDO timeouts, lost
+// heartbeats, overruns; the simulated drives batched hundreds of SYNCs).
+// Above kMaxWakeLatencyUs those tests are skipped, with the figure; the
+// threshold is a judgement between that failing machine and a native wake-up
+// (tens of µs), not a measurement of a passing one; the mean is the gate, the
+// tail (p99, max) is printed beside it. The loopback-bus tests
+// (tests/sim/test_canopen_loop.cpp) check the same faults (late PDOs and the
+// F/T sensor's too) through the loop with no clock to keep, on every machine.
+constexpr double kMaxWakeLatencyUs = 150.0;
+
 class CanPathVm : public ::testing::Test {
  protected:
   void SetUp() override {
     if (std::getenv("BACKDRIVE_IN_VM") == nullptr) GTEST_SKIP() << "runs inside tools/vm/can-vm.sh (ctest -L vm)";
   }
+  /// For the tests whose bounds are times: skip them on an emulator too slow to hold 1 kHz.
+  static bool too_slow() {
+    const double us = wake_latency_us();
+    std::printf("[can path] the VM's 1 kHz wake-up: %.0f us late on average (timed tests need <= %.0f)\n", us,
+                kMaxWakeLatencyUs);
+    return us > kMaxWakeLatencyUs;
+  }
 };
 
+#define SKIP_IF_EMULATION_TOO_SLOW()                                                                               \
+  do {                                                                                                             \
+    if (too_slow()) {                                                                                              \
+      GTEST_SKIP() << "the emulated machine is too slow to hold the 1 kHz path: its wake-up is "                   \
+                   << wake_latency_us() << " us late on average, > " << kMaxWakeLatencyUs                          \
+                   << " us (docs/can.md, A slow emulator)";                                                        \
+    }                                                                                                              \
+  } while (false)
+
 TEST_F(CanPathVm, TenSecondsAtOneKilohertzBringUpCyclicTorqueAndACleanShutdown) {
+  SKIP_IF_EMULATION_TOO_SLOW();
   const PathRun r = run_path("whole", 10.0, "");
   ASSERT_EQ(r.run_status, 0) << r.run_stderr << r.run.dump();
   EXPECT_EQ(r.run["exit_reason"], "completed");
@@ -291,6 +371,7 @@ TEST_F(CanPathVm, TenSecondsAtOneKilohertzBringUpCyclicTorqueAndACleanShutdown) 
 }
 
 TEST_F(CanPathVm, AHeartbeatThatStopsTakesTheTorqueOffWithinTheConsumerTimePlusATick) {
+  SKIP_IF_EMULATION_TOO_SLOW();
   const PathRun r = run_path("heartbeat", 5.0, "--fault heartbeat_stop:2@3");
   EXPECT_NE(r.run_status, 0);
   EXPECT_NE(r.run["device_status"].get<std::string>().find("node 2: heartbeat lost"), std::string::npos)
@@ -321,6 +402,7 @@ TEST_F(CanPathVm, AHeartbeatThatStopsTakesTheTorqueOffWithinTheConsumerTimePlusA
 }
 
 TEST_F(CanPathVm, AnEmcyIsAFaultDecodedInTheLog) {
+  SKIP_IF_EMULATION_TOO_SLOW();
   const PathRun r = run_path("emcy", 4.0, "--fault emcy:1@2");
   EXPECT_NE(r.run_status, 0);
   const bool on_wire = std::any_of(r.wire.begin(), r.wire.end(), [](const WireFrame& f) {
@@ -332,6 +414,45 @@ TEST_F(CanPathVm, AnEmcyIsAFaultDecodedInTheLog) {
     return e.text.find("node 1: EMCY 2310h") != std::string::npos;
   });
   EXPECT_TRUE(said) << "the log's fault event decodes the EMCY";
+}
+
+TEST_F(CanPathVm, TpdosLaterThanThePdoTimeoutAreAFaultAndAScriptInjectsThem) {
+  SKIP_IF_EMULATION_TOO_SLOW();
+  // the faults from a script: node 1's TPDOs 60 ms after their SYNC from t = 2 s (the PDO timeout is 30 ms here)
+  const fs::path script = fs::current_path() / "delay.faults";
+  {
+    std::ofstream out(script);
+    out << "# late PDOs\ndelay_pdos:1:60@2\n";
+  }
+  const PathRun r = run_path("delay", 4.0, "--fault-script " + script.string());
+  EXPECT_NE(r.run_status, 0);
+  EXPECT_NE(r.run["device_status"].get<std::string>().find("node 1: no status PDO (TPDO1) for 30 ms after a SYNC"),
+            std::string::npos)
+      << r.run.dump();
+  // on the wire: node 1's torque goes off 30 ms (+ a tick) after the last TPDO1 it answered in time
+  double torque_off = -1.0;
+  bool enabled = false;
+  for (const WireFrame& f : r.wire) {
+    if (f.id != 0x201 || f.data.size() != 4) continue;
+    if (rpdo_controlword(f) == 0x000F) enabled = true;
+    if (enabled && rpdo_controlword(f) == 0x0000) {
+      torque_off = f.t;
+      break;
+    }
+  }
+  ASSERT_GT(torque_off, 0.0) << "no disable voltage to node 1";
+  double last_tpdo = -1.0;
+  for (const WireFrame& f : r.wire) {
+    if (f.id == 0x181 && f.t < torque_off) last_tpdo = f.t;
+  }
+  ASSERT_GT(last_tpdo, 0.0);
+  const double detected_ms = 1e3 * (torque_off - last_tpdo);
+  std::printf("[can path] TPDO1 of node 1 delayed 60 ms: its torque off %.1f ms after the last one (PDO timeout 30 ms)\n",
+              detected_ms);
+  EXPECT_GE(detected_ms, 30.0);
+  EXPECT_LE(detected_ms, 30.0 + 1.0 + 10.0);
+  const auto said = slurp(r.dir / "simdrive.out");
+  EXPECT_NE(said.find("delay_pdos on node 1"), std::string::npos) << said;
 }
 
 TEST_F(CanPathVm, ADriveThatRefusesToEnableFailsTheBringUpAndNoTorqueIsEverCommanded) {
@@ -350,6 +471,7 @@ TEST_F(CanPathVm, ADriveThatRefusesToEnableFailsTheBringUpAndNoTorqueIsEverComma
 }
 
 TEST_F(CanPathVm, AFloodOfForeignFramesIsCountedAndIgnoredAndControlContinues) {
+  SKIP_IF_EMULATION_TOO_SLOW();
   // cangen at full speed for 5 s on 581h (random lengths and data), from 3 s after the drives
   // booted, with the run well under way. 581h is node 1's SDO answer: the kernel's filter passes
   // it, and with no transfer open the master takes it for nobody's.

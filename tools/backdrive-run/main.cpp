@@ -58,6 +58,10 @@ using json = nlohmann::ordered_json;
 
 namespace {
 
+/// The laws that read the measured interaction force (ControlInput::force_world or force_world_raw):
+/// force-feedback impedance and the natural admittance controller. The others run without an F/T sensor.
+bool law_uses_force(const std::string& law) { return law == "force-feedback" || law == "nac"; }
+
 constexpr const char* kVersion = "0.1.0";
 
 struct CliOptions {
@@ -340,6 +344,10 @@ int run_on(const M& model, Setup& s, const CliOptions& cli, DeviceT& device_ref,
                   {"sent", c.sent}, {"received", c.received}, {"tx_dropped", c.tx_dropped},
                   {"rx_dropped", c.rx_dropped}, {"error_frames", c.error_frames},
                   {"bus_load_worst_case", device->bus_load().worst_case_fraction}};
+    if (const auto* ft = device->ft_sensor()) {
+      out["can"]["ft_sensor"] = {{"frames", ft->frames()}, {"lost_frames", ft->lost_frames()},
+                                 {"duplicate_frames", ft->duplicate_frames()}, {"malformed_frames", ft->malformed_frames()}};
+    }
   }
   if (therapy) {
     const int index = therapy->index();
@@ -391,7 +399,8 @@ int run_robot(const M& model, Setup& s, const CliOptions& cli) {
   const std::int64_t wall0 = runtime::monotonic_ns();
   if (cli.hal == "socketcan") {
     const std::string iface = cli.can_interface.empty() ? s.can.can_interface : cli.can_interface;
-    // The kernel passes only what the drives send (EMCY, TPDO1/2, SDO answers, heartbeat) and error frames.
+    // The kernel passes only what the drives send (EMCY, TPDO1/2, SDO answers, heartbeat), the F/T
+    // sensor's frames and error frames.
     hal::can::SocketCanOptions bus_options;
     for (const auto& d : s.can.drives) {
       const auto n = static_cast<canid_t>(d.node);
@@ -399,15 +408,22 @@ int run_robot(const M& model, Setup& s, const CliOptions& cli) {
         bus_options.filters.push_back({base + n, CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG});
       }
     }
+    if (s.can.ft_sensor.present) {
+      bus_options.filters.push_back({s.can.ft_sensor.force_id, CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG});
+      if (s.can.ft_sensor.torque_id >= 0) {
+        bus_options.filters.push_back(
+            {static_cast<canid_t>(s.can.ft_sensor.torque_id), CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG});
+      }
+    }
     hal::can::SocketCanBus bus(iface, bus_options);  // throws CanOpenError with what to do
     hal::canopen::MonotonicCanClock clock;
     hal::canopen::CanopenDevice<M::kDof, M::kTaskDim> device(bus, s.can, 1.0 / s.file.loop.rate_hz, clock);
     if (!cli.json) {
       const auto& l = device.bus_load();
-      std::printf("backdrive-run: CAN %s: %zu drives, bus load %.0f %% of each cycle worst case (%.0f %% without "
+      std::printf("backdrive-run: CAN %s: %zu drives%s, bus load %.0f %% of each cycle worst case (%.0f %% without "
                   "stuffing; max_bus_load %.0f %%)\n",
-                  iface.c_str(), s.can.drives.size(), 100.0 * l.worst_case_fraction,
-                  100.0 * l.nominal_s * s.file.loop.rate_hz, 100.0 * s.can.max_bus_load);
+                  iface.c_str(), s.can.drives.size(), s.can.ft_sensor.present ? " and the F/T sensor" : "",
+                  100.0 * l.worst_case_fraction, 100.0 * l.nominal_s * s.file.loop.rate_hz, 100.0 * s.can.max_bus_load);
       std::fflush(stdout);
     }
     return run_on(model, s, cli, device, wall0);
@@ -525,6 +541,13 @@ int main(int argc, char** argv) {
     if (!controllers::visit_law(s.controller_name, [](auto) {})) {
       throw ConfigError("(command line)", "--controller",
                         "unknown controller '" + s.controller_name + "' (known: " + controllers::law_name_list() + ")");
+    }
+    if (cli.hal == "socketcan" && !s.can.ft_sensor.present && law_uses_force(s.controller_name)) {
+      throw ConfigError(s.config.string(), "hal.ft_sensor",
+                        "missing: the law '" + s.controller_name +
+                            "' uses the handle's measured force, and over CAN that needs the F/T sensor's "
+                            "hal.ft_sensor section (docs/can.md, F/T sensor on CAN); or run a law without it (simple, "
+                            "joint, channel, mic)");
     }
     if (cli.lcm_url) s.file.telemetry.lcm_url = *cli.lcm_url;
     if (cli.channel_prefix) s.file.telemetry.channel_prefix = *cli.channel_prefix;

@@ -25,6 +25,14 @@
 //         direction: 1             # -1 when the motor turns against the joint's positive sense
 //         position_offset: 0.0     # the joint position at encoder count 0 [rad or m]
 //         max_torque_per_mille: 1000   # the drive's last bound on the target torque
+//     ft_sensor:                   # optional: a force/torque sensor on the same bus (ft_sensor.hpp, docs/can.md)
+//       force_id: 0x1A5            # 11-bit identifier of its force frame (Fx Fy Fz, sequence, status)
+//       # torque_id: 0x1A6         # the torque frame (Tx Ty Tz, sequence, status) of a 6-axis sensor
+//       counts_per_N: 20           # int16 counts per newton
+//       # counts_per_Nm: 1000      # int16 counts per newton metre (with torque_id)
+//       axes: [x, y]               # the task-space components, in order, from the sensor's axes, with signs
+//       # timeout_s: 0.01          # a SYNC without the sensor's frame for this long is a fault (default pdo_timeout_s)
+//       synchronous: true          # the sensor sends on every SYNC (the only kind built)
 //
 // One conversion serves both joint kinds: a motor revolution moves the joint
 // by `joint_per_motor_rev` (2π/gear_ratio rad, or lead_m m), so
@@ -79,6 +87,26 @@ struct DriveScaling {
   }
 };
 
+/// One task-space component of the F/T measurement: which sensor axis, with which sign.
+struct FtAxis {
+  int source = 0;  // 0..2: Fx, Fy, Fz of the force frame; 3..5: Tx, Ty, Tz of the torque frame
+  int sign = 1;    // +1 or −1
+};
+
+/// `hal.ft_sensor`: a force/torque sensor whose frames ride the drives' bus (ft_sensor.hpp).
+struct FtSensorConfig {
+  bool present = false;       // the hal: section had an ft_sensor: section
+  std::uint32_t force_id = 0x1A5;
+  int torque_id = -1;         // -1: no torque frame (a force-only sensor)
+  double counts_per_N = 20.0;
+  double counts_per_Nm = 1000.0;
+  std::vector<FtAxis> axes;   // one per task-space component, in order
+  double timeout_s = 0.01;    // a SYNC left without the sensor's frame this long is a fault
+  bool synchronous = true;    // sends on every SYNC (one frame, or two with torque_id, per cycle)
+  /// The frames it puts on the bus each cycle.
+  int frames_per_cycle() const noexcept { return present ? (torque_id >= 0 ? 2 : 1) : 0; }
+};
+
 struct CanHalConfig {
   std::string file = "(defaults)";  // for error messages
   bool present = false;             // the file had a hal: section
@@ -93,6 +121,7 @@ struct CanHalConfig {
   double enable_timeout_s = 1.0;
   bool reset_faults_at_bring_up = false;
   std::vector<DriveScaling> drives;
+  FtSensorConfig ft_sensor;
 };
 
 /// The `hal:` section of `yaml_file` (absent: present == false, no drives).

@@ -14,10 +14,14 @@
 //               stop is the disable RPDOs, a SYNC and NMT pre-operational.
 //   read()      every frame waiting, offered to every drive; the timeouts; the
 //               joints' position and velocity from the TPDOs, scaled by the
-//               yaml. A drive's fault (a lost heartbeat, an EMCY, a lost PDO,
-//               a drive that left operation enabled), a bus-off error frame
+//               yaml; with `hal.ft_sensor`, the handle's force from the
+//               sensor's frames (ft_sensor.hpp). A drive's fault (a lost
+//               heartbeat, an EMCY, a lost PDO, a drive that left operation
+//               enabled), a bus-off error frame
 //               or a failed send is kError on the tick it is seen, with its
-//               text; it stays kError, and every drive's torque goes off.
+//               text; it stays kError, and every drive's torque goes off. So
+//               is the F/T sensor's fault: no fresh frame within its timeout
+//               after a SYNC, or its overload or error bit.
 //   write()     each drive's RPDO1 (controlword and target torque, ‰ of
 //               rated, from the joint torque by the yaml's scaling), then SYNC:
 //               the drives apply the torque and answer with their TPDOs,
@@ -38,6 +42,8 @@
 #include "backdrive/hal/canopen/can_hal_config.hpp"
 #include "backdrive/hal/canopen/cia301.hpp"
 #include "backdrive/hal/canopen/drive_master.hpp"
+#include "backdrive/hal/canopen/ft_sensor.hpp"
+#include "backdrive/hal/canopen/pdo.hpp"
 
 #include <time.h>
 
@@ -45,6 +51,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -79,13 +86,14 @@ class MonotonicCanClock final : public CanClock {
 
 /// The frames one control cycle puts on the bus for `drives` drives: a SYNC,
 /// each drive's RPDO1 (4 bytes), TPDO1 (8) and TPDO2 (4), and the worst
-/// cycle's heartbeats (every drive's in the same cycle, 1 byte each).
-inline can::CycleTraffic cyclic_traffic(int drives) noexcept {
+/// cycle's heartbeats (every drive's in the same cycle, 1 byte each); and
+/// `ft_sensor_frames` frames of an F/T sensor (8 bytes each, ft_sensor.hpp).
+inline can::CycleTraffic cyclic_traffic(int drives, int ft_sensor_frames = 0) noexcept {
   can::CycleTraffic t;
-  t.frames[0] += 1;
-  t.frames[4] += 2 * drives;
-  t.frames[8] += drives;
-  t.frames[1] += drives;
+  t.frames[0] += 1;  // SYNC
+  for (const PdoLayout& p : kCyclicTorquePdos) t.frames[p.bytes()] += drives;  // pdo.hpp's layout
+  t.frames[1] += drives;  // heartbeats
+  t.frames[kFtFrameBytes] += ft_sensor_frames;
   return t;
 }
 
@@ -95,7 +103,8 @@ class CanopenDevice final : public Device<Dof, TaskDim> {
   using MeasurementT = Measurement<Dof, TaskDim>;
   using CommandT = Command<Dof>;
 
-  /// Throws ConfigError when the drives do not match the joints or the cycle's frames do not fit the bus.
+  /// Throws ConfigError when the drives do not match the joints, the F/T sensor's axes the task
+  /// space, or the cycle's frames do not fit the bus.
   CanopenDevice(can::CanBus& bus, const CanHalConfig& config, double cycle_s, CanClock& clock)
       : bus_(bus), cfg_(config), cycle_s_(cycle_s), clock_(clock) {
     if (static_cast<int>(cfg_.drives.size()) != Dof) {
@@ -104,15 +113,26 @@ class CanopenDevice final : public Device<Dof, TaskDim> {
                             std::to_string(Dof) + " joints (one drive per joint, in joint order)");
     }
     if (!(cycle_s_ > 0.0)) throw ConfigError(cfg_.file, "loop.rate_hz", "the control cycle must be > 0 s");
-    load_ = can::cycle_load(cyclic_traffic(Dof), cfg_.bitrate, cycle_s_, cfg_.max_bus_load);
+    const int sensor_frames = cfg_.ft_sensor.frames_per_cycle();
+    if (cfg_.ft_sensor.present) {
+      if (static_cast<int>(cfg_.ft_sensor.axes.size()) != TaskDim) {
+        throw ConfigError(cfg_.file, "hal.ft_sensor.axes",
+                          "gives " + std::to_string(cfg_.ft_sensor.axes.size()) + " axes; the robot's task space has " +
+                              std::to_string(TaskDim) + " components (one sensor axis per component, in order)");
+      }
+      sensor_.emplace(cfg_.ft_sensor);
+    }
+    load_ = can::cycle_load(cyclic_traffic(Dof, sensor_frames), cfg_.bitrate, cycle_s_, cfg_.max_bus_load);
     if (!load_.fits) {
-      char msg[512];
+      char msg[600];
       std::snprintf(msg, sizeof msg,
-                    "%d drives at %.0f Hz on one classic bus at %.0f kbit/s: the cyclic frames take %.0f us of "
+                    "%d drives%s at %.0f Hz on one classic bus at %.0f kbit/s: the cyclic frames take %.0f us of "
                     "each %.0f us cycle in the worst case (%.0f %%, %.0f us without stuffing), above max_bus_load "
                     "%.0f %%. Options: a lower loop rate, CAN FD, the drives on two buses, or fewer frames per cycle "
                     "(docs/can.md, Bus load)",
-                    Dof, 1.0 / cycle_s_, cfg_.bitrate / 1e3, 1e6 * load_.worst_case_s, 1e6 * cycle_s_,
+                    Dof,
+                    sensor_frames == 0 ? "" : (sensor_frames == 1 ? " and the F/T sensor's frame" : " and the F/T sensor's 2 frames"),
+                    1.0 / cycle_s_, cfg_.bitrate / 1e3, 1e6 * load_.worst_case_s, 1e6 * cycle_s_,
                     100.0 * load_.worst_case_fraction, 1e6 * load_.nominal_s, 100.0 * cfg_.max_bus_load);
       throw ConfigError(cfg_.file, "hal.drives", msg);
     }
@@ -138,10 +158,13 @@ class CanopenDevice final : public Device<Dof, TaskDim> {
     active_ = false;
     stopped_ = false;
     bus_errors_ = {};
+    if (sensor_) sensor_->restart();
     const double t0 = clock_.now_s();
     for (auto& d : drives_) d->begin(t0);
     // Every step's own timeout ends the bring-up well before this bound; it guards the loop itself.
-    const double bound_s = cfg_.bootup_timeout_s + 8.0 * cfg_.sdo_timeout_s + 1.0 + cfg_.enable_timeout_s + 1.0;
+    // (each SDO step, and each segment of 1008h, may take up to its timeout)
+    const double sdo_steps = detail::bring_up_sdo_steps() + static_cast<double>(SdoClient::kMaxData) / 7.0 + 1.0;
+    const double bound_s = cfg_.bootup_timeout_s + sdo_steps * cfg_.sdo_timeout_s + 1.0 + cfg_.enable_timeout_s + 1.0;
     for (;;) {
       const double now = clock_.now_s();
       if (drain(now) != can::BusStatus::kOk) {
@@ -196,10 +219,24 @@ class CanopenDevice final : public Device<Dof, TaskDim> {
       out.motor_torque[i] = s.joint_effort(static_cast<double>(d.torque_actual()));
     }
     out.has_joint_velocity = true;
-    out.has_force = false;
+    bool sensor_fault = false;
+    if (sensor_) {
+      // The sensor's own frame; a mount turned against the task axes is `axes` (a fixed rotation in 90° steps).
+      sensor_->task_force(out.force_sensor);
+      out.rotation_world_sensor.setIdentity();
+      out.has_force = true;
+      char why[sizeof text_];
+      if (active_ && text_[0] == '\0' && !sensor_->check(now, why, sizeof why)) {
+        set_text("%s", why);
+        sensor_fault = true;
+      }
+    } else {
+      out.force_sensor.setZero();
+      out.has_force = false;
+    }
     if (text_[0] != '\0' && active_ && !stopped_) {
       // One drive lost is the robot lost: every drive's torque goes off (this tick's write sends the SYNC).
-      stop_all(now, "stopped: another drive faulted");
+      stop_all(now, sensor_fault ? "stopped: the F/T sensor faulted" : "stopped: another drive faulted");
       stopped_ = true;
     }
     return (active_ && text_[0] == '\0') ? Status::kOk : Status::kError;
@@ -238,6 +275,14 @@ class CanopenDevice final : public Device<Dof, TaskDim> {
   std::uint64_t foreign_frames() const noexcept { return foreign_frames_; }
   /// write() calls in which a frame could not be sent (a full transmit queue or a bus error).
   std::uint64_t send_failures() const noexcept { return send_failures_; }
+  /// The F/T sensor of `hal.ft_sensor`, or nullptr.
+  const FtSensorReceiver* ft_sensor() const noexcept { return sensor_ ? &*sensor_ : nullptr; }
+  /// The F/T sensor's frames taken (0 without one).
+  std::uint64_t sensor_frames() const noexcept { return sensor_ ? sensor_->frames() : 0; }
+  /// The F/T sensor's frames its sequence counter says were lost.
+  std::uint64_t sensor_lost_frames() const noexcept { return sensor_ ? sensor_->lost_frames() : 0; }
+  /// The F/T sensor's frames that repeated its last counter (ignored).
+  std::uint64_t sensor_duplicate_frames() const noexcept { return sensor_ ? sensor_->duplicate_frames() : 0; }
 
  private:
   // Everything waiting on the bus, offered to every drive (each ignores the others' frames).
@@ -253,6 +298,7 @@ class CanopenDevice final : public Device<Dof, TaskDim> {
         if (bus_errors_.bus_off && text_[0] == '\0') set_text("CAN bus-off on %s (error frame)", interface_state());
         continue;
       }
+      if (sensor_ && sensor_->on_frame(f, now)) continue;  // the F/T sensor's frame
       bool claimed = false;
       for (auto& d : drives_) claimed = d->on_frame(f, now) || claimed;
       if (!claimed) ++foreign_frames_;
@@ -264,6 +310,7 @@ class CanopenDevice final : public Device<Dof, TaskDim> {
     const bool sent = bus_.send(sync_frame()) == can::BusStatus::kOk;
     if (sent) {
       for (auto& d : drives_) d->note_sync(now);
+      if (sensor_) sensor_->note_sync(now);
     }
     return sent;
   }
@@ -279,9 +326,13 @@ class CanopenDevice final : public Device<Dof, TaskDim> {
     for (auto& d : drives_) d->stop(now, why);
   }
   const char* interface_state() const noexcept { return cfg_.can_interface.c_str(); }
+  // A text longer than the buffer is cut, by design (a drive's own text is up to as long as this one).
   template <class... A>
   void set_text(const char* fmt, A... args) noexcept {
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wformat-truncation"
     std::snprintf(text_, sizeof text_, fmt, args...);
+#pragma GCC diagnostic pop
   }
 
   // A flood (cangen) cannot hold a tick: at most this many frames are taken per read.
@@ -293,11 +344,12 @@ class CanopenDevice final : public Device<Dof, TaskDim> {
   CanClock& clock_;
   can::CycleLoad load_;
   std::vector<std::unique_ptr<DriveMaster>> drives_;
+  std::optional<FtSensorReceiver> sensor_;
   bool active_ = false;
   bool stopped_ = false;  // every drive stopped after a fault in operation
   can::BusErrorState bus_errors_;
   std::uint64_t frames_received_ = 0, foreign_frames_ = 0, send_failures_ = 0;
-  char text_[256] = {};
+  char text_[384] = {};  // a drive's text (256) and the device's words around it
 };
 
 }  // namespace backdrive::hal::canopen

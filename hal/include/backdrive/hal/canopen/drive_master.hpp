@@ -5,11 +5,17 @@
 // and poll() with the time), each step with its timeout:
 //   1. boot-up      NMT reset communication to the node; its boot-up message
 //   2. configure    by SDO: 1000h must be a CiA 402 device (profile 0192h);
+//                   1008h, the device name, read if the drive has it (a
+//                   segmented upload: device_name(); an abort, such as a
+//                   name longer than the client's 64 bytes, leaves it empty);
 //                   6060h = 10 (cyclic synchronous torque), checked in 6061h;
 //                   6007h = 2 (abort connection option: disable voltage when
 //                   the drive loses NMT operational or its link); the PDO
-//                   layout read back and checked (1400h/1600h, 1800h/1A00h,
-//                   1801h/1A01h: COB-IDs, transmission types, mappings);
+//                   layout of pdo.hpp written (CiA 301 §7.5.2.35-36: each
+//                   PDO switched off, its transmission type, the mapping
+//                   cleared, written and counted, the PDO switched on at its
+//                   predefined COB-ID; RPDO2-4 and TPDO3-4 switched off, or
+//                   skipped when the drive has no such PDO);
 //                   1017h = the heartbeat period the master watches
 //   3. start        NMT start; its heartbeat reports operational
 //   4. enable       each cycle the controlword toward operation enabled, chosen
@@ -34,21 +40,34 @@
 // drive that leaves operation enabled. The torque sent is then zero and the
 // command is disable voltage.
 //
-// The PDO layout is SimDrive's fixed mapping (sim_drive.hpp). The bring-up
-// reads it back and fails, with the object and what it should be, on a drive
-// mapped otherwise; writing the mapping by SDO is the next step of issue 11. Everything after the
-// constructor is noexcept and allocation-free (the texts are fixed buffers).
+// A drive that refuses a step fails the bring-up with the object, what the step
+// was for and the drive's CiA 301 abort text ("configure: SDO write 1A00h:02
+// (TPDO1: mapping position actual 6064h:00, 32 bits): object cannot be mapped
+// to the PDO (06040041h)"). Everything after the constructor is noexcept and
+// allocation-free (the steps and the texts are fixed arrays).
 
 #include "backdrive/hal/can/can_bus.hpp"
 #include "backdrive/hal/canopen/cia301.hpp"
 #include "backdrive/hal/canopen/cia402.hpp"
+#include "backdrive/hal/canopen/pdo.hpp"
 #include "backdrive/hal/canopen/sdo.hpp"
 
+#include <array>
 #include <cstdint>
 #include <cstdio>
 #include <optional>
 
 namespace backdrive::hal::canopen {
+
+namespace detail {
+/// The bring-up's SDO transfers: 5 fixed (1000h, 1008h, 6060h, 6061h, 6007h), 2 per unused PDO, per used PDO 6 (its COB-ID read, the
+/// PDO off, its type, the count 0, the count, the PDO on) + its objects, and 1017h.
+constexpr int bring_up_sdo_steps() noexcept {
+  int n = 5 + 2 * static_cast<int>(kUnusedPdos.size()) + 1;
+  for (const PdoLayout& p : kCyclicTorquePdos) n += 6 + p.count;
+  return n;
+}
+}  // namespace detail
 
 struct DriveMasterConfig {
   int node = 1;
@@ -69,7 +88,9 @@ class DriveMaster {
   enum class Phase : std::uint8_t { kIdle, kBootUp, kConfigure, kStart, kEnable, kOperational, kFailed, kFault, kStopped };
 
   DriveMaster(can::CanBus& bus, const DriveMasterConfig& c) noexcept
-      : bus_(bus), c_(c), sdo_(bus, c.node, c.sdo_timeout_s) {}
+      : bus_(bus), c_(c), sdo_(bus, c.node, c.sdo_timeout_s) {
+    build_steps();
+  }
 
   /// Start (or restart) the bring-up at time now_s.
   void begin(double now_s) noexcept {
@@ -78,6 +99,8 @@ class DriveMaster {
     sdo_.reset();
     heartbeat_ = HeartbeatMonitor{};
     config_step_ = 0;
+    cob_id_read_ = 0;
+    name_[0] = '\0';
     transfer_open_ = false;
     booted_ = false;
     have_status_ = false;
@@ -88,6 +111,10 @@ class DriveMaster {
     enter(Phase::kBootUp, now_s);
     if (!valid_node(c_.node) || !heartbeat_.watch(c_.node, c_.heartbeat_timeout_s)) {
       fail(now_s, "the node id must be 1..127 and the heartbeat consumer time > 0");
+      return;
+    }
+    if (steps_overflowed_) {
+      fail(now_s, "internal error: the bring-up's SDO steps exceed their table (drive_master.hpp)");
       return;
     }
     enable_start_s_ = now_s;
@@ -115,17 +142,17 @@ class DriveMaster {
     }
     const int id = can::standard_id(f);
     const bool cyclic = phase_ == Phase::kEnable || phase_ == Phase::kOperational;  // PDOs of this bring-up only
-    if (cyclic && id == static_cast<int>(kTpdoBase[0]) + c_.node && f.len == 8) {
-      statusword_ = static_cast<std::uint16_t>(f.data[0] | (f.data[1] << 8));
-      position_ = static_cast<std::int32_t>(le32(f.data + 2));
-      torque_ = static_cast<std::int16_t>(f.data[6] | (f.data[7] << 8));
+    if (cyclic && id == static_cast<int>(kStatusPdo.cob_id(c_.node)) && f.len == kStatusPdo.bytes()) {
+      statusword_ = static_cast<std::uint16_t>(le16(f.data + kStatusPdo.offset_of(kStatuswordIndex)));
+      position_ = static_cast<std::int32_t>(le32(f.data + kStatusPdo.offset_of(0x6064)));
+      torque_ = static_cast<std::int16_t>(le16(f.data + kStatusPdo.offset_of(0x6077)));
       have_status_ = true;
       last_status_s_ = now_s;
       sync_owed_ = false;
       return true;
     }
-    if (cyclic && id == static_cast<int>(kTpdoBase[1]) + c_.node && f.len == 4) {
-      velocity_ = static_cast<std::int32_t>(le32(f.data));
+    if (cyclic && id == static_cast<int>(kVelocityPdo.cob_id(c_.node)) && f.len == kVelocityPdo.bytes()) {
+      velocity_ = static_cast<std::int32_t>(le32(f.data + kVelocityPdo.offset_of(0x606C)));
       return true;
     }
     return false;
@@ -213,10 +240,10 @@ class DriveMaster {
       t = torque_per_mille > lim ? lim : (torque_per_mille < -lim ? static_cast<std::int16_t>(-lim) : torque_per_mille);
     }
     last_cw_ = cw;
-    const std::uint8_t d[4] = {static_cast<std::uint8_t>(cw), static_cast<std::uint8_t>(cw >> 8),
-                               static_cast<std::uint8_t>(static_cast<std::uint16_t>(t)),
-                               static_cast<std::uint8_t>(static_cast<std::uint16_t>(t) >> 8)};
-    return bus_.send(can::make_frame(kRpdoBase[0] + static_cast<std::uint32_t>(c_.node), d, 4));
+    std::uint8_t d[8] = {};
+    put16(d + kCommandPdo.offset_of(kControlwordIndex), cw);
+    put16(d + kCommandPdo.offset_of(0x6071), static_cast<std::uint16_t>(t));
+    return bus_.send(can::make_frame(kCommandPdo.cob_id(c_.node), d, kCommandPdo.bytes()));
   }
 
   /// The master stops the drive (a normal shutdown, or another drive failed):
@@ -250,11 +277,20 @@ class DriveMaster {
   std::int16_t torque_actual() const noexcept { return torque_; }
   const std::optional<Emergency>& last_emcy() const noexcept { return emcy_; }
   int node() const noexcept { return c_.node; }
+  /// The drive's manufacturer device name (1008h, read at bring-up); empty if it has none.
+  const char* device_name() const noexcept { return name_; }
 
  private:
   static int ms(double seconds) noexcept {
     const double v = 1e3 * seconds;
     return v > 1e6 ? 1000000 : (v > 0.0 ? static_cast<int>(v + 0.5) : 0);
+  }
+  static std::uint16_t le16(const std::uint8_t* d) noexcept {
+    return static_cast<std::uint16_t>(d[0] | (d[1] << 8));
+  }
+  static void put16(std::uint8_t* d, std::uint16_t v) noexcept {
+    d[0] = static_cast<std::uint8_t>(v & 0xFF);
+    d[1] = static_cast<std::uint8_t>(v >> 8);
   }
   static std::uint32_t le32(const std::uint8_t* d) noexcept {
     return static_cast<std::uint32_t>(d[0]) | (static_cast<std::uint32_t>(d[1]) << 8) |
@@ -285,78 +321,146 @@ class DriveMaster {
     (void)write_cycle(0);
   }
 
-  // The configuration by SDO, one transfer per step. An upload with a `what` is
-  // checked: (value & mask) within [lo, hi].
-  void configure(double now_s) noexcept {
-    struct Step {
-      bool upload;
-      std::uint16_t index;
-      std::uint8_t sub;
-      std::uint32_t value;  // a download's value
-      int size;             // a download's size [bytes]
-      std::uint32_t mask, lo, hi;
-      const char* what;  // what an upload must show
+  // The configuration by SDO: one transfer per step, the steps built once (build_steps).
+  struct Step {
+    enum class Kind : std::uint8_t {
+      kCheck,       // upload, (value & mask) within [lo, hi]
+      kWrite,       // download `value`
+      kReadCobId,   // upload a PDO's COB-ID (kept for the next step); an absent PDO skips both
+      kDisablePdo,  // download the COB-ID just read with bit 31 set (not valid)
+      kReadName,    // upload 1008h, the device name (a segmented transfer); a drive without it skips it
+      kEnablePdo,   // download the predefined COB-ID, valid, keeping the read COB-ID's bit 30 (RTR not allowed)
     };
-    const auto node = static_cast<std::uint32_t>(c_.node);
-    constexpr std::uint32_t kCobId = 0x800007FF;  // bit 31 (not valid) and the 11-bit identifier
-    const Step steps[] = {
-        {true, 0x1000, 0, 0, 0, 0xFFFF, 0x0192, 0x0192, "a CiA 402 device (profile 0192h)"},
-        {false, kModesOfOperationIndex, 0, static_cast<std::uint32_t>(kCyclicSynchronousTorque), 1, 0, 0, 0, nullptr},
-        {true, 0x6061, 0, 0, 0, 0xFF, 10, 10, "cyclic synchronous torque (10) after 6060h = 10"},
-        {false, 0x6007, 0, 2, 2, 0, 0, 0, nullptr},  // abort connection option: disable voltage when the link is lost
-        // The PDO layout the cyclic exchange relies on (sim_drive.hpp, docs/can.md), read back:
-        {true, 0x1400, 1, 0, 0, kCobId, kRpdoBase[0] + node, kRpdoBase[0] + node, "RPDO1 valid at 200h + node"},
-        {true, 0x1400, 2, 0, 0, 0xFF, 0, 240, "RPDO1 synchronous (transmission type 0-240)"},
-        {true, 0x1600, 0, 0, 0, 0xFF, 2, 2, "RPDO1 mapping 2 objects"},
-        {true, 0x1600, 1, 0, 0, 0xFFFFFFFF, 0x60400010, 0x60400010, "RPDO1 byte 0: controlword 6040h, 16 bits"},
-        {true, 0x1600, 2, 0, 0, 0xFFFFFFFF, 0x60710010, 0x60710010, "RPDO1 byte 2: target torque 6071h, 16 bits"},
-        {true, 0x1800, 1, 0, 0, kCobId, kTpdoBase[0] + node, kTpdoBase[0] + node, "TPDO1 valid at 180h + node"},
-        {true, 0x1800, 2, 0, 0, 0xFF, 1, 1, "TPDO1 on every SYNC (transmission type 1)"},
-        {true, 0x1A00, 0, 0, 0, 0xFF, 3, 3, "TPDO1 mapping 3 objects"},
-        {true, 0x1A00, 1, 0, 0, 0xFFFFFFFF, 0x60410010, 0x60410010, "TPDO1 byte 0: statusword 6041h, 16 bits"},
-        {true, 0x1A00, 2, 0, 0, 0xFFFFFFFF, 0x60640020, 0x60640020, "TPDO1 byte 2: position actual 6064h, 32 bits"},
-        {true, 0x1A00, 3, 0, 0, 0xFFFFFFFF, 0x60770010, 0x60770010, "TPDO1 byte 6: torque actual 6077h, 16 bits"},
-        {true, 0x1801, 1, 0, 0, kCobId, kTpdoBase[1] + node, kTpdoBase[1] + node, "TPDO2 valid at 280h + node"},
-        {true, 0x1801, 2, 0, 0, 0xFF, 1, 1, "TPDO2 on every SYNC (transmission type 1)"},
-        {true, 0x1A01, 0, 0, 0, 0xFF, 1, 1, "TPDO2 mapping 1 object"},
-        {true, 0x1A01, 1, 0, 0, 0xFFFFFFFF, 0x606C0020, 0x606C0020, "TPDO2 byte 0: velocity actual 606Ch, 32 bits"},
-        {false, 0x1017, 0, c_.heartbeat_ms, 2, 0, 0, 0, nullptr},
-    };
-    constexpr int kSteps = sizeof steps / sizeof steps[0];
-    if (sdo_.busy()) return;
-    if (sdo_.state() == SdoClient::State::kAborted || sdo_.state() == SdoClient::State::kTimedOut) {
-      const Step& s = steps[config_step_];
-      fail(now_s, "configure: SDO %s %04Xh:%02X: %s (%08Xh)", s.upload ? "read" : "write", static_cast<unsigned>(s.index),
-           static_cast<unsigned>(s.sub), sdo_.abort_text(), static_cast<unsigned>(sdo_.abort_code()));
-      return;
+    Kind kind = Kind::kWrite;
+    std::uint16_t index = 0;
+    std::uint8_t sub = 0;
+    std::uint32_t value = 0;  // a download's value
+    int size = 0;             // a download's size [bytes]
+    std::uint32_t mask = 0, lo = 0, hi = 0;
+    const char* what = "";              // what the step does, for a message
+    const PdoLayout* pdo = nullptr;     // the PDO it configures, if any
+    const PdoEntry* entry = nullptr;    // the mapped object it writes, if any
+  };
+  static constexpr int kMaxSteps = detail::bring_up_sdo_steps();
+
+  void add_step(const Step& s) noexcept {
+    if (step_count_ < kMaxSteps) {
+      steps_[static_cast<std::size_t>(step_count_++)] = s;
+    } else {
+      steps_overflowed_ = true;  // bring_up_sdo_steps() miscounted: begin() refuses to run a partial bring-up
     }
-    if (sdo_.state() == SdoClient::State::kDone && transfer_open_) {
+  }
+  /// The bring-up's SDO steps (CiA 301 §7.5.2.35-36 for the PDOs: switch the PDO
+  /// off, its transmission type, the mapping cleared, its objects, their count,
+  /// the PDO on at the COB-ID of the predefined connection set).
+  void build_steps() noexcept {
+    using K = Step::Kind;
+    step_count_ = 0;
+    add_step({K::kCheck, 0x1000, 0, 0, 0, 0xFFFF, 0x0192, 0x0192, "the device type"});
+    add_step({K::kReadName, 0x1008, 0, 0, 0, 0, 0, 0, "the manufacturer device name"});
+    add_step({K::kWrite, kModesOfOperationIndex, 0, static_cast<std::uint32_t>(kCyclicSynchronousTorque), 1, 0, 0, 0,
+              "the mode of operation (cyclic synchronous torque)"});
+    add_step({K::kCheck, 0x6061, 0, 0, 0, 0xFF, 10, 10, "the mode of operation display"});
+    add_step({K::kWrite, 0x6007, 0, 2, 2, 0, 0, 0, "the abort connection option (disable voltage)"});
+    for (const PdoLayout& p : kUnusedPdos) {
+      add_step({K::kReadCobId, p.communication_index(), 1, 0, 0, 0, 0, 0, "switching off an unused PDO", &p});
+      add_step({K::kDisablePdo, p.communication_index(), 1, 0, 4, 0, 0, 0, "switching off an unused PDO", &p});
+    }
+    for (const PdoLayout& p : kCyclicTorquePdos) {
+      const std::uint16_t comm = p.communication_index(), map = p.mapping_index();
+      add_step({K::kReadCobId, comm, 1, 0, 0, 0, 0, 0, "switching the PDO off to map it", &p});
+      add_step({K::kDisablePdo, comm, 1, 0, 4, 0, 0, 0, "switching the PDO off to map it", &p});
+      add_step({K::kWrite, comm, 2, p.transmission_type, 1, 0, 0, 0, "its transmission type (synchronous)", &p});
+      add_step({K::kWrite, map, 0, 0, 1, 0, 0, 0, "clearing its mapping", &p});
+      for (int i = 0; i < p.count; ++i) {
+        const PdoEntry& e = p.entries[static_cast<std::size_t>(i)];
+        add_step({K::kWrite, map, static_cast<std::uint8_t>(i + 1), e.word(), 4, 0, 0, 0, "mapping", &p, &e});
+      }
+      add_step({K::kWrite, map, 0, static_cast<std::uint32_t>(p.count), 1, 0, 0, 0, "the number of mapped objects", &p});
+      add_step({K::kEnablePdo, comm, 1, p.cob_id(c_.node), 4, 0, 0, 0, "switching the PDO on", &p});
+    }
+    add_step({K::kWrite, 0x1017, 0, c_.heartbeat_ms, 2, 0, 0, 0, "the producer heartbeat time"});
+  }
+
+  /// The device name read, up to a NUL (printable ASCII kept, the rest shown as '?').
+  void keep_name(const std::uint8_t* d, std::size_t n) noexcept {
+    std::size_t k = 0;
+    for (; d != nullptr && k < n && k + 1 < sizeof name_ && d[k] != 0; ++k) {  // a NUL ends it
+      name_[k] = d[k] >= 0x20 && d[k] < 0x7F ? static_cast<char>(d[k]) : '?';
+    }
+    name_[k] = '\0';
+  }
+
+  /// "1A00h:02 (TPDO1: mapping position actual 6064h:00, 32 bits)" for a message.
+  void describe(const Step& s, char* out, std::size_t n) const noexcept {
+    if (s.entry != nullptr) {
+      std::snprintf(out, n, "%04Xh:%02X (%s: mapping %s %04Xh:%02X, %d bits)", static_cast<unsigned>(s.index),
+                    static_cast<unsigned>(s.sub), s.pdo->name, s.entry->name, static_cast<unsigned>(s.entry->index),
+                    static_cast<unsigned>(s.entry->sub), static_cast<int>(s.entry->bits));
+    } else if (s.pdo != nullptr) {
+      std::snprintf(out, n, "%04Xh:%02X (%s: %s)", static_cast<unsigned>(s.index), static_cast<unsigned>(s.sub),
+                    s.pdo->name, s.what);
+    } else {
+      std::snprintf(out, n, "%04Xh:%02X (%s)", static_cast<unsigned>(s.index), static_cast<unsigned>(s.sub), s.what);
+    }
+  }
+
+  void configure(double now_s) noexcept {
+    using K = Step::Kind;
+    if (sdo_.busy()) return;
+    if (transfer_open_ && (sdo_.state() == SdoClient::State::kAborted || sdo_.state() == SdoClient::State::kTimedOut)) {
       transfer_open_ = false;
-      const Step& s = steps[config_step_];
+      const Step& s = steps_[static_cast<std::size_t>(config_step_)];
+      const std::uint32_t code = sdo_.abort_code();
+      const bool absent = sdo_.state() == SdoClient::State::kAborted &&
+                          (code == abort_code::kNoObject || code == abort_code::kNoSubindex);
+      if (absent && s.kind == K::kReadCobId && s.pdo != nullptr && s.pdo->count == 0) {
+        config_step_ += 2;  // the drive has no such PDO: nothing to switch off
+      } else if (s.kind == K::kReadName && sdo_.state() == SdoClient::State::kAborted) {
+        config_step_ += 1;  // 1008h is optional (CiA 301) and only informative: absent, or too long to keep
+      } else {
+        char where[112];
+        describe(s, where, sizeof where);
+        fail(now_s, "configure: SDO %s %s: %s (%08Xh)",
+             s.kind == K::kCheck || s.kind == K::kReadCobId || s.kind == K::kReadName ? "read" : "write",
+             where, sdo_.abort_text(), static_cast<unsigned>(code));
+        return;
+      }
+    } else if (sdo_.state() == SdoClient::State::kDone && transfer_open_) {
+      transfer_open_ = false;
+      const Step& s = steps_[static_cast<std::size_t>(config_step_)];
       const std::uint32_t v = sdo_.value() & s.mask;
-      if (s.upload && s.what != nullptr && (v < s.lo || v > s.hi)) {
+      if (s.kind == K::kCheck && (v < s.lo || v > s.hi)) {
         if (s.index == 0x1000) {
           fail(now_s, "configure: device type 1000h = %08Xh, not a CiA 402 drive (profile 0192h)", sdo_.value());
-        } else if (s.index == 0x6061) {
+        } else {
           fail(now_s, "configure: modes of operation display 6061h = %u after 6060h = 10 (cyclic synchronous torque)",
                sdo_.value());
-        } else {
-          fail(now_s, "configure: %04Xh:%02X = %08Xh, expected %s; set the drive's PDOs as docs/can.md says",
-               static_cast<unsigned>(s.index), static_cast<unsigned>(s.sub), sdo_.value(), s.what);
         }
         return;
       }
+      if (s.kind == K::kReadCobId) cob_id_read_ = sdo_.value();
+      if (s.kind == K::kReadName) keep_name(sdo_.data(), static_cast<std::size_t>(sdo_.size()));
       ++config_step_;
     }
-    if (config_step_ == kSteps) {
+    if (config_step_ >= step_count_) {
       heartbeat_.start(now_s);
       (void)bus_.send(nmt_frame(NmtCommand::kStart, c_.node));
       enter(Phase::kStart, now_s);
       return;
     }
-    const Step& s = steps[config_step_];
-    const bool started = s.upload ? sdo_.start_upload(s.index, s.sub, now_s)
-                                  : sdo_.start_download(s.index, s.sub, s.value, s.size, now_s);
+    const Step& s = steps_[static_cast<std::size_t>(config_step_)];
+    bool started = false;
+    switch (s.kind) {
+      case K::kCheck:
+      case K::kReadName:
+      case K::kReadCobId: started = sdo_.start_upload(s.index, s.sub, now_s); break;
+      case K::kWrite: started = sdo_.start_download(s.index, s.sub, s.value, s.size, now_s); break;
+      case K::kDisablePdo: started = sdo_.start_download(s.index, s.sub, cob_id_read_ | kPdoNotValid, 4, now_s); break;
+      case K::kEnablePdo:
+        started = sdo_.start_download(s.index, s.sub, (cob_id_read_ & kPdoNoRtr) | s.value, 4, now_s);
+        break;
+    }
     if (!started) {
       fail(now_s, "configure: the SDO request %04Xh:%02X could not be sent (transmit queue full)", s.index, s.sub);
       return;
@@ -372,7 +476,11 @@ class DriveMaster {
   double phase_start_s_ = 0.0, state_since_s_ = 0.0, enable_start_s_ = 0.0, last_status_s_ = 0.0;
   double sync_owed_since_s_ = 0.0;
   bool sync_owed_ = false;  // a SYNC was sent and no TPDO1 has answered it yet
+  std::array<Step, kMaxSteps> steps_{};
+  int step_count_ = 0;
+  bool steps_overflowed_ = false;
   int config_step_ = 0;
+  std::uint32_t cob_id_read_ = 0;  // the COB-ID a kReadCobId step read
   bool transfer_open_ = false;
   bool booted_ = false;
   bool have_status_ = false;
@@ -381,7 +489,8 @@ class DriveMaster {
   std::int32_t position_ = 0, velocity_ = 0;
   std::int16_t torque_ = 0;
   std::optional<Emergency> emcy_;
-  char text_[160] = {};
+  char text_[256] = {};
+  char name_[48] = {};
 };
 
 }  // namespace backdrive::hal::canopen
