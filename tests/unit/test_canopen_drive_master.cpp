@@ -28,7 +28,8 @@ struct Rig {
   can::LoopbackBus::Endpoint& port = bus.connect();
   can::LoopbackBus::Endpoint& drive_port = bus.connect();
   can::LoopbackBus::Endpoint& sniffer = bus.connect();
-  canopen::SimDrive drive{drive_port, canopen::SimDriveOptions{kNode, 100, 0xBD}};
+  canopen::SimDrive drive;
+  explicit Rig(const canopen::SimDriveOptions& o = canopen::SimDriveOptions{kNode, 100, 0xBD}) : drive(drive_port, o) {}
   static canopen::DriveMasterConfig config() {
     canopen::DriveMasterConfig c;
     c.node = kNode;
@@ -159,32 +160,17 @@ TEST(DriveMaster, WritesItsPdoLayoutIntoADriveMappedOtherwiseAndSwitchesTheOther
 
 TEST(DriveMaster, ADriveWithFewerPdosIsBroughtUpAndOneThatRefusesTheProcedureIsNamed) {
   {
-    can::LoopbackBus bus;  // a drive with two RPDOs and two TPDOs, and a short name (an expedited upload): RPDO3-4 and TPDO3-4 do not exist to switch off
-    auto& port = bus.connect();
-    auto& drive_port = bus.connect();
-    canopen::SimDriveOptions o{Rig::kNode, 100, 0xBD};
-    o.pdos = 2;
-    canopen::SimDrive drive(drive_port, o);
-    ASSERT_FALSE(drive.dictionary().value(0x1802, 1).has_value());
-    drive.dictionary().add(canopen::ObjectEntry::text(0x1008, 0, "EPOS\x01"));
-    drive.keep_as_power_on();
-    DriveMaster master(port, Rig::config());
-    drive.power_on(0.0);
-    master.begin(0.0);
-    double now = 0.0;
-    for (int k = 0; k < 1000 && !master.operational() && master.phase() != DriveMaster::Phase::kFailed; ++k) {
-      now += 0.001;
-      (void)port.send(canopen::sync_frame());
-      master.note_sync(now);
-      drive.step(now);
-      can::Frame f{};
-      while (port.receive(f) == can::BusStatus::kOk) master.on_frame(f, now);
-      master.poll(now);
-      (void)master.write_cycle(0);
-      drive.step(now);
-    }
-    EXPECT_TRUE(master.operational()) << master.text();
-    EXPECT_STREQ(master.device_name(), "EPOS?") << "5 bytes, segmented; the control character shown as '?'";
+    canopen::SimDriveOptions o{Rig::kNode, 100, 0xBD};  // a drive with two RPDOs and two TPDOs, and a short name
+    o.pdos = 2;                                          // (an expedited upload): RPDO3-4 and TPDO3-4 do not exist
+    Rig r(o);
+    ASSERT_FALSE(r.drive.dictionary().value(0x1802, 1).has_value());
+    r.drive.dictionary().add(canopen::ObjectEntry::text(0x1008, 0, "EPOS\x01"));
+    r.drive.keep_as_power_on();
+    r.drive.power_on(0.0);
+    r.master.begin(0.0);
+    for (int k = 0; k < 1000 && !r.master.operational() && r.master.phase() != DriveMaster::Phase::kFailed; ++k) r.cycle(0);
+    EXPECT_TRUE(r.master.operational()) << r.master.text();
+    EXPECT_STREQ(r.master.device_name(), "EPOS?") << "5 bytes, segmented; the control character shown as '?'";
   }
   {
     Rig r;  // a 64-byte name (the most the client and SimDrive hold): read whole, 47 characters kept
