@@ -115,6 +115,13 @@ inline Vector3 rotation_vector(const Matrix3& r) noexcept {
 
 inline Vector6 forward_kinematics(const RigidHandle&, const Vector6& q) noexcept { return q; }
 
+// GCC 12 at -O3, once this is inlined into a large caller (the plant, the
+// experiments), reports JacobiSVD<3x3>'s singular values as maybe-uninitialized;
+// JacobiSVD's constructor writes all three before singularValues() reads them.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 inline IkResult<6> inverse_kinematics(const RigidHandle& m, const Vector6& x) noexcept {
   IkResult<6> ik;
   ik.q = x;
@@ -126,6 +133,9 @@ inline IkResult<6> inverse_kinematics(const RigidHandle& m, const Vector6& x) no
   ik.ok = svd.singularValues()[2] >= m.singular_sigma_min;
   return ik;
 }
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
 
 inline Matrix<6> jacobian(const RigidHandle&, const Vector6& q) noexcept {
   Matrix<6> j = Matrix<6>::Identity();

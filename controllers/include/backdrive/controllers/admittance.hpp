@@ -48,6 +48,7 @@
 #include "backdrive/faults.hpp"
 #include "backdrive/filters.hpp"
 #include "backdrive/robots/model.hpp"
+#include "backdrive/robots/shipped.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -207,5 +208,9 @@ class AdmittanceLayer final : public Controller<M::kDof, M::kTaskDim> {
   VecQ qd_prev_ = VecQ::Zero();
   LowPass<kDof> accel_;
 };
+
+// Compiled once in libbackdrive for the shipped models (robots/shipped.hpp).
+#define BACKDRIVE_CONTROLLERS_INSTANCES_ADMITTANCE(EXT, M) EXT template class AdmittanceLayer<M>;
+BACKDRIVE_FOR_EACH_SHIPPED_ROBOT(BACKDRIVE_CONTROLLERS_INSTANCES_ADMITTANCE, extern)
 
 }  // namespace backdrive::controllers

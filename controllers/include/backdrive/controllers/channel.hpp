@@ -46,6 +46,7 @@
 #include "backdrive/controllers/law_support.hpp"
 #include "backdrive/faults.hpp"
 #include "backdrive/robots/model.hpp"
+#include "backdrive/robots/shipped.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -213,5 +214,9 @@ struct ChannelLaw {
   template <RobotModel M>
   using Type = BackWallChannel<M>;
 };
+
+// Compiled once in libbackdrive for the shipped models (robots/shipped.hpp).
+#define BACKDRIVE_CONTROLLERS_INSTANCES_CHANNEL(EXT, M) EXT template class BackWallChannel<M>;
+BACKDRIVE_FOR_EACH_SHIPPED_ROBOT(BACKDRIVE_CONTROLLERS_INSTANCES_CHANNEL, extern)
 
 }  // namespace backdrive::controllers

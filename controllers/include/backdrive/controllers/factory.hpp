@@ -13,6 +13,7 @@
 #include "backdrive/controllers/laws.hpp"
 #include "backdrive/controllers/passivity.hpp"
 #include "backdrive/controllers/safety_supervisor.hpp"
+#include "backdrive/robots/shipped.hpp"
 
 #include <memory>
 #include <string>
@@ -94,5 +95,31 @@ std::unique_ptr<SafetySupervisor<M>> make_safety(const std::string& name, const 
                                                  const M& model) {
   return std::make_unique<SafetySupervisor<M>>(model, supervisor_params(name, cfg, model));
 }
+
+// The factory for the shipped models (robots/shipped.hpp), compiled once in
+// libbackdrive with every law, layer and supervisor above:
+// controllers/src/shipped_*.cpp expand BACKDRIVE_CONTROLLERS_INSTANCES.
+#define BACKDRIVE_CONTROLLERS_INSTANCES_FACTORY(EXT, M)                                                             \
+  EXT template bool law_adds_gravity<M>(const std::string&, const ControllerConfig&);                               \
+  EXT template std::unique_ptr<Controller<M::kDof, M::kTaskDim>> make_law<M>(const std::string&,                    \
+                                                                            const ControllerConfig&, const M&);     \
+  EXT template std::unique_ptr<PassivityLayer<M>> make_controller<M>(const std::string&, const ControllerConfig&,   \
+                                                                     const M&, int);                                \
+  EXT template SafetyParams<M::kDof, M::kTaskDim> supervisor_params<M>(const std::string&, const ControllerConfig&, \
+                                                                       const M&);                                   \
+  EXT template std::unique_ptr<SafetySupervisor<M>> make_safety<M>(const std::string&, const ControllerConfig&, const M&);
+BACKDRIVE_FOR_EACH_SHIPPED_ROBOT(BACKDRIVE_CONTROLLERS_INSTANCES_FACTORY, extern)
+
+/// Every controllers-layer instance for model M (one line per header above).
+#define BACKDRIVE_CONTROLLERS_INSTANCES(EXT, M)                \
+  BACKDRIVE_CONTROLLERS_INSTANCES_SIMPLE_IMPEDANCE(EXT, M)         \
+  BACKDRIVE_CONTROLLERS_INSTANCES_FORCE_FEEDBACK_IMPEDANCE(EXT, M) \
+  BACKDRIVE_CONTROLLERS_INSTANCES_NATURAL_ADMITTANCE(EXT, M)       \
+  BACKDRIVE_CONTROLLERS_INSTANCES_CHANNEL(EXT, M)                  \
+  BACKDRIVE_CONTROLLERS_INSTANCES_MINIMAL_INTERVENTION(EXT, M)     \
+  BACKDRIVE_CONTROLLERS_INSTANCES_ADMITTANCE(EXT, M)               \
+  BACKDRIVE_CONTROLLERS_INSTANCES_PASSIVITY(EXT, M)                \
+  BACKDRIVE_CONTROLLERS_INSTANCES_SAFETY_SUPERVISOR(EXT, M)        \
+  BACKDRIVE_CONTROLLERS_INSTANCES_FACTORY(EXT, M)
 
 }  // namespace backdrive::controllers

@@ -31,6 +31,7 @@
 #include "backdrive/controller.hpp"
 #include "backdrive/controllers/law_support.hpp"
 #include "backdrive/robots/model.hpp"
+#include "backdrive/robots/shipped.hpp"
 
 namespace backdrive::controllers {
 
@@ -102,5 +103,9 @@ struct ForceFeedbackLaw {
   template <RobotModel M>
   using Type = ForceFeedbackImpedance<M>;
 };
+
+// Compiled once in libbackdrive for the shipped models (robots/shipped.hpp).
+#define BACKDRIVE_CONTROLLERS_INSTANCES_FORCE_FEEDBACK_IMPEDANCE(EXT, M) EXT template class ForceFeedbackImpedance<M>;
+BACKDRIVE_FOR_EACH_SHIPPED_ROBOT(BACKDRIVE_CONTROLLERS_INSTANCES_FORCE_FEEDBACK_IMPEDANCE, extern)
 
 }  // namespace backdrive::controllers

@@ -61,6 +61,7 @@
 #include "backdrive/controllers/law_support.hpp"
 #include "backdrive/faults.hpp"
 #include "backdrive/robots/model.hpp"
+#include "backdrive/robots/shipped.hpp"
 #include "backdrive/robots/rigid_handle.hpp"
 #include "backdrive/trajectory/min_jerk.hpp"
 #include "backdrive/types.hpp"
@@ -1110,5 +1111,9 @@ struct MicLaw {
   template <RobotModel M>
   using Type = MinimalIntervention<M>;
 };
+
+// Compiled once in libbackdrive for the shipped models (robots/shipped.hpp).
+#define BACKDRIVE_CONTROLLERS_INSTANCES_MINIMAL_INTERVENTION(EXT, M) EXT template class MinimalIntervention<M>;
+BACKDRIVE_FOR_EACH_SHIPPED_ROBOT(BACKDRIVE_CONTROLLERS_INSTANCES_MINIMAL_INTERVENTION, extern)
 
 }  // namespace backdrive::controllers

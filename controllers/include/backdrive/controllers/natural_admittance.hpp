@@ -37,6 +37,7 @@
 #include "backdrive/controllers/law_support.hpp"
 #include "backdrive/filters.hpp"
 #include "backdrive/robots/model.hpp"
+#include "backdrive/robots/shipped.hpp"
 
 #include <algorithm>
 
@@ -170,5 +171,9 @@ struct NaturalAdmittanceLaw {
   template <RobotModel M>
   using Type = NaturalAdmittance<M>;
 };
+
+// Compiled once in libbackdrive for the shipped models (robots/shipped.hpp).
+#define BACKDRIVE_CONTROLLERS_INSTANCES_NATURAL_ADMITTANCE(EXT, M) EXT template class NaturalAdmittance<M>;
+BACKDRIVE_FOR_EACH_SHIPPED_ROBOT(BACKDRIVE_CONTROLLERS_INSTANCES_NATURAL_ADMITTANCE, extern)
 
 }  // namespace backdrive::controllers

@@ -46,6 +46,7 @@
 #include "backdrive/controller.hpp"
 #include "backdrive/controllers/law_support.hpp"
 #include "backdrive/robots/model.hpp"
+#include "backdrive/robots/shipped.hpp"
 
 #include <Eigen/Eigenvalues>
 
@@ -190,5 +191,9 @@ class PassivityLayer final : public Controller<M::kDof, M::kTaskDim> {
   PassivityObserver<kTask> observer_;
   double alpha_ = 0.0;
 };
+
+// Compiled once in libbackdrive for the shipped models (robots/shipped.hpp).
+#define BACKDRIVE_CONTROLLERS_INSTANCES_PASSIVITY(EXT, M) EXT template class PassivityLayer<M>;
+BACKDRIVE_FOR_EACH_SHIPPED_ROBOT(BACKDRIVE_CONTROLLERS_INSTANCES_PASSIVITY, extern)
 
 }  // namespace backdrive::controllers

@@ -55,6 +55,7 @@
 #include "backdrive/controllers/law_support.hpp"
 #include "backdrive/device.hpp"
 #include "backdrive/robots/model.hpp"
+#include "backdrive/robots/shipped.hpp"
 #include "backdrive/safety_stage.hpp"
 
 #include <algorithm>
@@ -489,5 +490,9 @@ class SafetySupervisor final : public SafetyStage<M::kDof, M::kTaskDim> {
   int count_ = 0;
   std::uint64_t dropped_ = 0;
 };
+
+// Compiled once in libbackdrive for the shipped models (robots/shipped.hpp).
+#define BACKDRIVE_CONTROLLERS_INSTANCES_SAFETY_SUPERVISOR(EXT, M) EXT template class SafetySupervisor<M>;
+BACKDRIVE_FOR_EACH_SHIPPED_ROBOT(BACKDRIVE_CONTROLLERS_INSTANCES_SAFETY_SUPERVISOR, extern)
 
 }  // namespace backdrive::controllers

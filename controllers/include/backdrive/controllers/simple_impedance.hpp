@@ -10,6 +10,7 @@
 #include "backdrive/controllers/controller_config.hpp"
 #include "backdrive/controllers/law_support.hpp"
 #include "backdrive/robots/model.hpp"
+#include "backdrive/robots/shipped.hpp"
 
 #include <Eigen/LU>
 #include <Eigen/QR>
@@ -165,5 +166,9 @@ struct JointImpedanceLaw {
   template <RobotModel M>
   using Type = JointImpedance<M>;
 };
+
+// Compiled once in libbackdrive for the shipped models (robots/shipped.hpp).
+#define BACKDRIVE_CONTROLLERS_INSTANCES_SIMPLE_IMPEDANCE(EXT, M) EXT template class CartesianImpedance<M>; EXT template class JointImpedance<M>;
+BACKDRIVE_FOR_EACH_SHIPPED_ROBOT(BACKDRIVE_CONTROLLERS_INSTANCES_SIMPLE_IMPEDANCE, extern)
 
 }  // namespace backdrive::controllers

@@ -44,6 +44,7 @@
 #include "backdrive/controllers/safety_supervisor.hpp"
 #include "backdrive/device.hpp"
 #include "backdrive/robots/model.hpp"
+#include "backdrive/robots/shipped.hpp"
 #include "backdrive/runtime/histogram.hpp"
 #include "backdrive/runtime/loop_options.hpp"
 #include "backdrive/runtime/realtime.hpp"
@@ -523,5 +524,9 @@ class ControlLoop {
   bool rt_fifo_ = false;
   bool rt_locked_ = false;
 };
+
+// Compiled once in libbackdrive for the shipped models (robots/shipped.hpp).
+#define BACKDRIVE_RUNTIME_INSTANCES_CONTROL_LOOP(EXT, M) EXT template class ControlLoop<M>;
+BACKDRIVE_FOR_EACH_SHIPPED_ROBOT(BACKDRIVE_RUNTIME_INSTANCES_CONTROL_LOOP, extern)
 
 }  // namespace backdrive::runtime

@@ -29,6 +29,7 @@
 #include "backdrive/device.hpp"
 #include "backdrive/filters.hpp"
 #include "backdrive/robots/model.hpp"
+#include "backdrive/robots/shipped.hpp"
 
 namespace backdrive::runtime {
 
@@ -89,5 +90,9 @@ class Estimator {
   LowPass<kDof> velocity_lp_;
   LowPass<kTask> force_lp_;
 };
+
+// Compiled once in libbackdrive for the shipped models (robots/shipped.hpp).
+#define BACKDRIVE_RUNTIME_INSTANCES_ESTIMATOR(EXT, M) EXT template class Estimator<M>;
+BACKDRIVE_FOR_EACH_SHIPPED_ROBOT(BACKDRIVE_RUNTIME_INSTANCES_ESTIMATOR, extern)
 
 }  // namespace backdrive::runtime

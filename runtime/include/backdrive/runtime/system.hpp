@@ -18,6 +18,7 @@
 #include "backdrive/controllers/factory.hpp"
 #include "backdrive/hal/sim/sim_config.hpp"
 #include "backdrive/robots/load.hpp"
+#include "backdrive/robots/shipped.hpp"
 #include "backdrive/runtime/control_loop.hpp"
 #include "backdrive/runtime/loop_options.hpp"
 #include "backdrive/runtime/tasks.hpp"
@@ -72,5 +73,15 @@ Stages<M> make_stages(const M& model, const RobotFile& file, const std::string& 
   s.task = make_task<M::kDof, M::kTaskDim>(file.task);
   return s;
 }
+
+// Compiled once in libbackdrive for the shipped models (robots/shipped.hpp).
+#define BACKDRIVE_RUNTIME_INSTANCES_SYSTEM(EXT, M) EXT template struct Stages<M>; \
+  EXT template Stages<M> make_stages<M>(const M&, const RobotFile&, const std::string&, int);
+// Not for the rigid handle: its 6 task axes have no task stage (tasks.hpp's
+// tasks are planar or 3-D), so make_stages does not compile for it.
+BACKDRIVE_RUNTIME_INSTANCES_SYSTEM(extern, ::backdrive::robots::FiveBar)
+BACKDRIVE_RUNTIME_INSTANCES_SYSTEM(extern, ::backdrive::robots::ScrewModule)
+BACKDRIVE_RUNTIME_INSTANCES_SYSTEM(extern, ::backdrive::robots::CartesianBelt)
+BACKDRIVE_RUNTIME_INSTANCES_SYSTEM(extern, ::backdrive::robots::ManusVertical)
 
 }  // namespace backdrive::runtime

@@ -25,6 +25,7 @@
 #include "backdrive/device.hpp"
 #include "backdrive/faults.hpp"
 #include "backdrive/robots/model.hpp"
+#include "backdrive/robots/shipped.hpp"
 #include "backdrive/runtime/estimator.hpp"
 #include "backdrive/runtime/realtime.hpp"
 #include "backdrive/safety_stage.hpp"
@@ -370,5 +371,9 @@ class Tick {
   CommandT cmd_{};
   Vector<kDof> tau_controller_ = Vector<kDof>::Zero();
 };
+
+// Compiled once in libbackdrive for the shipped models (robots/shipped.hpp).
+#define BACKDRIVE_RUNTIME_INSTANCES_TICK(EXT, M) EXT template class Tick<M>;
+BACKDRIVE_FOR_EACH_SHIPPED_ROBOT(BACKDRIVE_RUNTIME_INSTANCES_TICK, extern)
 
 }  // namespace backdrive::runtime

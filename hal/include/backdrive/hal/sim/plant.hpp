@@ -32,6 +32,7 @@
 #include "backdrive/robots/friction.hpp"
 #include "backdrive/robots/model_terms.hpp"
 #include "backdrive/robots/model.hpp"
+#include "backdrive/robots/shipped.hpp"
 #include "backdrive/types.hpp"
 
 #include <Eigen/Cholesky>
@@ -486,5 +487,9 @@ class Plant {
   double time_ = 0.0;
   bool enabled_ = true;
 };
+
+// Compiled once in libbackdrive for the shipped models (robots/shipped.hpp).
+#define BACKDRIVE_HAL_INSTANCES_PLANT(EXT, M) EXT template class Plant<M>;
+BACKDRIVE_FOR_EACH_SHIPPED_ROBOT(BACKDRIVE_HAL_INSTANCES_PLANT, extern)
 
 }  // namespace backdrive::hal::sim

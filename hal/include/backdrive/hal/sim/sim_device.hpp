@@ -38,6 +38,7 @@
 #include "backdrive/hal/sim/random.hpp"
 #include "backdrive/hal/sim/sensors.hpp"
 #include "backdrive/robots/model.hpp"
+#include "backdrive/robots/shipped.hpp"
 
 #include <algorithm>
 #include <array>
@@ -402,5 +403,9 @@ class SimDevice final : public Device<M::kDof, M::kTaskDim> {
   VecQ frozen_position_ = VecQ::Zero();
   VecQ frozen_velocity_ = VecQ::Zero();
 };
+
+// Compiled once in libbackdrive for the shipped models (robots/shipped.hpp).
+#define BACKDRIVE_HAL_INSTANCES_SIM_DEVICE(EXT, M) EXT template class SimDevice<M>;
+BACKDRIVE_FOR_EACH_SHIPPED_ROBOT(BACKDRIVE_HAL_INSTANCES_SIM_DEVICE, extern)
 
 }  // namespace backdrive::hal::sim

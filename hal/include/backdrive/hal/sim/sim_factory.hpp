@@ -27,6 +27,7 @@
 #include "backdrive/hal/sim/sim_config.hpp"
 #include "backdrive/hal/sim/sim_device.hpp"
 #include "backdrive/robots/model.hpp"
+#include "backdrive/robots/shipped.hpp"
 
 #include <cmath>
 #include <memory>
@@ -310,5 +311,10 @@ std::unique_ptr<SimDevice<M>> make_sim_device(const M& model, const SimConfig& c
   auto env = make_environment<M::kTaskDim>(cfg);
   return std::make_unique<SimDevice<M>>(model, std::move(params), std::move(env));
 }
+
+// Compiled once in libbackdrive for the shipped models (robots/shipped.hpp).
+#define BACKDRIVE_HAL_INSTANCES_SIM_FACTORY(EXT, M) EXT template SimDeviceParams<M::kDof, M::kTaskDim> make_sim_device_params<M>(const SimConfig&, const M&); \
+  EXT template std::unique_ptr<SimDevice<M>> make_sim_device<M>(const M&, const SimConfig&);
+BACKDRIVE_FOR_EACH_SHIPPED_ROBOT(BACKDRIVE_HAL_INSTANCES_SIM_FACTORY, extern)
 
 }  // namespace backdrive::hal::sim
