@@ -19,13 +19,16 @@ if(TARGET backdrive_tool_common)
   target_link_libraries(backdrive_test_common PUBLIC backdrive_tool_common)
 endif()
 
-# backdrive_unit_tests builds just the unit-labelled suites and the tools some
-# of them run (the sanitizer job builds only this).
+# backdrive_unit_tests builds just the unit-labelled suites and the one tool a
+# unit suite runs (test_sysid_manus_tables runs backdrive-sysid): the sanitizer
+# job builds only this, so it does not compile the experiments, the replay or the
+# runner a second time. A unit suite that starts another tool adds it here.
 add_custom_target(backdrive_unit_tests)
-get_property(_tools GLOBAL PROPERTY BACKDRIVE_TOOL_TARGETS)
-if(_tools)
-  add_dependencies(backdrive_unit_tests ${_tools})
-endif()
+foreach(_tool backdrive-sysid)
+  if(TARGET ${_tool})
+    add_dependencies(backdrive_unit_tests ${_tool})
+  endif()
+endforeach()
 if(TARGET backdrive_lcmtypes_jar)
   add_dependencies(backdrive_unit_tests backdrive_lcmtypes_jar)  # TelemetryJar checks it
 endif()
