@@ -81,3 +81,11 @@ if(TARGET test_kdl_agreement)
   target_include_directories(test_kdl_agreement PRIVATE ${PROJECT_SOURCE_DIR}/tools/bench)
   target_link_libraries(test_kdl_agreement PRIVATE PkgConfig::KDL)
 endif()
+
+# Under the sanitizers (the asan preset builds at -O0) the Ceres fits of
+# test_sysid_dynamics ran 100-130 s each, half the sanitizer stage's test time:
+# Ceres' Jets and Eigen are slow without inlining. That one suite is built at
+# -O1 there (the sanitizers check it all the same).
+if(TARGET test_sysid_dynamics AND CMAKE_CXX_FLAGS MATCHES "-fsanitize=" AND CMAKE_BUILD_TYPE STREQUAL "Debug")
+  target_compile_options(test_sysid_dynamics PRIVATE -O1)
+endif()
