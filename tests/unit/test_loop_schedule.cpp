@@ -146,6 +146,33 @@ TEST(LoopSchedule, ASlowTickSkipsSlotsInsteadOfBunching) {
   EXPECT_GE(times[51] - times[50], 0.0025);
 }
 
+// An overrun across the end of the duration: the slots it covers up to the
+// end are missed ticks, those after the end are not counted, and no tick runs
+// after the end (CI once saw 302 of 300 from a late wake-up at the end).
+TEST(LoopSchedule, AnOverrunAcrossTheEndCountsTheSlotsUpToTheEndOnly) {
+  Loop loop(GantryModel{}, rt_options(0.3));
+  auto safety = test::stall_tolerant_safety(GantryModel{});
+  loop.set_safety(&safety);
+  FakeDevice dev;
+  dev.slow_tick = 298;
+  dev.slow_tick_ns = 3'500'000;  // tick 298 ends in slot 301, past the last slot (299)
+  std::vector<double> times;
+  times.reserve(400);
+  const auto r = loop.run(dev, [&](const Loop::State& s) {
+    times.push_back(s.time_s);
+    return Vector2::Zero().eval();
+  });
+  EXPECT_EQ(r.reason, ExitReason::kCompleted);
+  const auto& st = loop.statistics();
+  EXPECT_EQ(st.ticks + st.missed_ticks, 300);
+  EXPECT_LE(st.ticks, 299);
+  EXPECT_GE(st.missed_ticks, 1);
+  EXPECT_DOUBLE_EQ(st.loop_time_s, 0.3);
+  ASSERT_FALSE(times.empty());
+  EXPECT_LT(times.back(), 0.3);  // no tick in a slot after the duration
+  EXPECT_EQ(dev.last_torque, Vector2::Zero());
+}
+
 // A gap below the supervisor's max_missed_ticks (10) is resumed: the law runs
 // on the first tick after it, with the measured period, and no fault is raised.
 TEST(LoopSchedule, AShortGapIsResumedWithTheMeasuredPeriod) {

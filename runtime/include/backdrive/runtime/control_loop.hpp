@@ -29,7 +29,9 @@
 // the missed slots before that tick reads (it stays on wall time, the last
 // torque held, as a drive without a watchdog holds it). Consecutive overruns
 // reach the safety stage the same way (TickTiming::consecutive_overruns; the
-// supervisor raises kFaultOverrun at loop.max_consecutive_overruns).
+// supervisor raises kFaultOverrun at loop.max_consecutive_overruns). Slots
+// missed across the end of the run count up to that end only, and no tick
+// runs after it: a run that completes accounts for duration·rate slots.
 //
 // Stops: a duration end, request_stop() or a signal ramp the law's torque to
 // zero over ramp_down_s, then stop. Safe mode (the safety stage's call) keeps
@@ -390,7 +392,12 @@ class ControlLoop {
         slot = std::max(k, (wake - origin) / P);  // a late wake-up runs in the slot it wakes in
         if (!first) stats_.period.record(wake - prev_wake);
       }
-      const std::int64_t skipped = pending_skip + (slot - k);
+      // A wake-up at or after the run's last slot (a stall across the end of the
+      // duration or of a ramp) counts the slots up to that end and ticks no more:
+      // a run of duration·rate slots accounts for exactly that many.
+      const std::int64_t stop_slot = phase == Phase::kSafeMode ? kNever : std::min(total_slots, ramp_end);
+      const bool past_the_end = slot >= stop_slot;
+      const std::int64_t skipped = pending_skip + (std::min(slot, stop_slot) - k);
       pending_skip = 0;
       if (skipped > 0) {
         stats_.missed_ticks += skipped;
@@ -399,6 +406,7 @@ class ControlLoop {
           device.advance(static_cast<double>(skipped) * P_s);  // the plant stays on wall time
         }
       }
+      if (past_the_end) break;  // the zero torque below, as after the last tick
       timing.slot = slot;
       timing.skipped_slots = skipped;
       clock.period_s = (first || fast) ? P_s : static_cast<double>(wake - prev_wake) * 1e-9;
@@ -491,6 +499,14 @@ class ControlLoop {
       }
       if (phase == Phase::kRamping && next >= ramp_end) break;
       k = next;
+    }
+    // Slots skipped by an overrun of the last tick, up to the run's end.
+    if (pending_skip > 0 && phase != Phase::kSafeMode) {
+      const std::int64_t tail = std::min(last_slot + 1 + pending_skip, std::min(total_slots, ramp_end)) - (last_slot + 1);
+      if (tail > 0) {
+        stats_.missed_ticks += tail;
+        stats_.max_missed_in_a_row = std::max(stats_.max_missed_in_a_row, tail);
+      }
     }
     // Zero torque before the device is deactivated by run().
     if (!device_failed) {
