@@ -26,6 +26,7 @@ enum FaultBits : std::uint32_t {
   kFaultDevice = 1u << 11,
   kFaultOverrun = 1u << 12,
   kFaultIkFailed = 1u << 13,
+  kFaultOperatorStop = 1u << 14,
 };
 
 struct FaultDescription {
@@ -34,7 +35,7 @@ struct FaultDescription {
   const char* condition;  // what raises it (docs/safety.md)
 };
 
-inline constexpr std::array<FaultDescription, 14> kFaultTable{{
+inline constexpr std::array<FaultDescription, 15> kFaultTable{{
     {kFaultNaN, "nan", "NaN or Inf in the state, the raw readings, the reference or the law's torque"},
     {kFaultSensorRange, "sensor_range", "joint position beyond its range plus margin, or |F_e| beyond the sensor's range"},
     {kFaultEncoderFrozen, "encoder_frozen", "raw encoder reading unchanged while the force or the drive's velocity says it moves"},
@@ -49,6 +50,7 @@ inline constexpr std::array<FaultDescription, 14> kFaultTable{{
     {kFaultDevice, "device", "the device's read() did not return kOk"},
     {kFaultOverrun, "overrun", "loop.max_consecutive_overruns ticks in a row ended after their deadline"},
     {kFaultIkFailed, "ik_failed", "the law could not map its reference to joint space (inverse kinematics failed)"},
+    {kFaultOperatorStop, "operator_stop", "an operator's stop from the command channel (TickTiming::operator_stop)"},
 }};
 
 /// The name of one bit ("unknown" for a bit not in the table).

@@ -26,6 +26,7 @@ struct TickTiming {
   bool previous_overrun = false;      // the previous tick ended after its deadline
   int consecutive_overruns = 0;       // overruns in a row up to and including the previous tick
   int max_consecutive_overruns = 10;  // the loop's limit (loop.max_consecutive_overruns)
+  bool operator_stop = false;         // an operator's stop was taken (the command channel; latched by the loop)
 };
 
 /// Everything the safety stage sees on one tick.

@@ -27,6 +27,7 @@ const char* to_string(EventType t) noexcept {
     case EventType::kSafeMode: return "safe_mode";
     case EventType::kOverrun: return "overrun";
     case EventType::kTask: return "task";
+    case EventType::kCommand: return "command";
   }
   return "unknown";
 }

@@ -89,6 +89,8 @@ struct FaultSetup {
   std::function<void(Hooked<M>&)> hook;
   /// True on the first tick whose measurement shows the fault (or meets its detection condition).
   std::function<bool(const typename runtime::ControlLoop<M>::View&)> visible;
+  std::function<void(runtime::ControlLoop<M>&)> loop_hook;                     // before the run
+  std::function<void(const typename runtime::ControlLoop<M>::View&)> on_tick;  // every tick, after the checks
 };
 
 struct FaultRun {
@@ -142,7 +144,9 @@ FaultRun run(const FaultSetup<M>& s, const std::string& tag) {
       r.safe_time_s = v.clock.time_s;
     }
     for (int i = 0; i < M::kDof; ++i) r.max_ratio = std::max(r.max_ratio, std::abs(v.command.joint_torque[i]) / limit[i]);
+    if (s.on_tick) s.on_tick(v);
   });
+  if (s.loop_hook) s.loop_hook(loop);
   const auto log = std::filesystem::temp_directory_path() /
                    ("bd_faults_" + tag + "_" + std::to_string(::getpid()) + ".lcmlog");
   {
@@ -438,6 +442,31 @@ TEST(FaultsLoop, Overrun) {
   const auto r = run(s, "overrun");
   expect_caught(r, kFaultOverrun);
   EXPECT_EQ(r.reason, runtime::ExitReason::kOverruns);
+}
+
+// An operator's stop from the command channel (the loop's accepted-command
+// ring, as backdrive-run --accept-commands fills it): safe mode on the tick
+// that takes it, the damped stop, then the end of the run.
+TEST(FaultsLoop, OperatorStop) {
+  FaultSetup<Vertical> s;
+  s.law = "nac";
+  s.environment = moving_hand;
+  telemetry::CommandRing accepted(16), rejected(16);
+  s.loop_hook = [&](runtime::ControlLoop<Vertical>& loop) { loop.set_commands(&accepted, &rejected); };
+  s.on_tick = [&](const View1& v) {
+    if (v.timing.slot == 700) {
+      telemetry::CommandRecord c;
+      c.command = telemetry::Command::kStop;
+      c.verdict = telemetry::CommandVerdict::kAccepted;
+      c.sequence = 1;
+      ASSERT_TRUE(accepted.try_push(c));
+    }
+  };
+  s.visible = [](const View1& v) { return v.timing.operator_stop; };
+  const auto r = run(s, "operator_stop");
+  expect_caught(r, kFaultOperatorStop);
+  EXPECT_EQ(r.visible_slot, 701);
+  EXPECT_EQ(r.reason, runtime::ExitReason::kSafeMode);
 }
 
 // The joint-space law on MIT-MANUS asked to follow a reference out of the

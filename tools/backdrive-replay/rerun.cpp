@@ -19,6 +19,7 @@
 #include "backdrive/robots/load.hpp"
 #include "backdrive/runtime/system.hpp"
 #include "backdrive/runtime/tick.hpp"
+#include "backdrive/telemetry/commands.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -211,8 +212,17 @@ Comparison run_again(const M& model, const Rebuilt& r, telemetry::LogReader& rea
   double first_time_s = 0.0;
   double last_time_s = 0.0;
   double last_period_s = 0.0;
+  lcmt::lcmt_event event;
+  bool operator_stop = false;  // from the loop's BD_EVENT "command": a stop taken, before the tick that saw it
   while (reader.next(ev)) {
-    if (message_type(ev.data) != MessageType::kState) continue;
+    const MessageType type = message_type(ev.data);
+    if (type == MessageType::kEvent && telemetry::decode_message(ev.data, event) &&
+        event.type == static_cast<std::int16_t>(telemetry::EventType::kCommand) &&
+        event.code == static_cast<std::int32_t>(telemetry::CommandVerdict::kAccepted) &&
+        event.value[0] == static_cast<double>(telemetry::Command::kStop)) {
+      operator_stop = true;
+    }
+    if (type != MessageType::kState) continue;
     if (!telemetry::decode_message(ev.data, st)) {
       ++c.undecodable;
       continue;
@@ -246,6 +256,7 @@ Comparison run_again(const M& model, const Rebuilt& r, telemetry::LogReader& rea
     timing.skipped_slots = st.skipped_slots;
     timing.previous_overrun = st.previous_overrun;
     timing.consecutive_overruns = st.consecutive_overruns;
+    timing.operator_stop = operator_stop;
     clock.time_s = st.time_s;
     clock.period_s = st.period_s;
     clock.utime = st.utime;

@@ -3,6 +3,7 @@
 //   backdrive-run --config robots/manus.yaml [--hal sim|socketcan [--can-interface IFACE]] [--controller NAME]
 //                 [--task NAME] [--duration S] [--fast] [--seed N] [--log FILE]
 //                 [--lcm-url URL] [--channel-prefix P] [--json]
+//                 [--accept-commands [--command-url URL]]
 //   backdrive-run --task therapy --patient FILE [--games N] [--report FILE.png|.svg] ...
 //
 // Without options: the demo. The simulated MIT-MANUS under Cartesian simple
@@ -23,6 +24,12 @@
 // loses at most the game in progress); at the end the session's report (PNG or
 // SVG) and its CSV are written beside the record (or at --report). The run ends
 // when the games are done (or at --duration, if given).
+//
+// Commands: by default nothing on the bus reaches the loop. --accept-commands
+// opens PREFIX + BD_COMMAND (telemetry/commands.hpp, docs/telemetry.md) for
+// pause, resume and stop, and prints the session token every command must
+// carry; a stop is the supervisor's safe mode. Every command and every refused
+// message is a BD_EVENT "command" in the log.
 
 #include <Eigen/Geometry>  // cross() in hal/sim/environment.hpp for 3-axis robots
 
@@ -37,6 +44,7 @@
 #include "backdrive/runtime/control_loop.hpp"
 #include "backdrive/runtime/patient_record.hpp"
 #include "backdrive/runtime/system.hpp"
+#include "backdrive/telemetry/commands.hpp"
 #include "backdrive/telemetry/publisher.hpp"
 #include "text_file.hpp"
 #include "therapy_report.hpp"
@@ -83,6 +91,9 @@ struct CliOptions {
   std::string patient;
   std::optional<int> games;
   std::string report;
+  bool accept_commands = false;
+  std::optional<std::string> command_url;
+  std::string command_token_file;
 };
 
 /// The default config: robots/manus.yaml here, in the source tree, or installed.
@@ -265,6 +276,28 @@ int run_on(const M& model, Setup& s, const CliOptions& cli, DeviceT& device_ref,
   // run): the tick has nowhere to send, so its telemetry stage stays off rather
   // than filling a ring nobody reads (the records cost a 1.3 kB copy per tick).
   if (publisher.has_sink()) loop.set_telemetry(&publisher.ring());
+  // The command channel, only when asked for (--accept-commands).
+  std::unique_ptr<telemetry::CommandListener> commands;
+  if (cli.accept_commands) {
+    telemetry::CommandListenerOptions co;
+    co.lcm_url = cli.command_url ? cli.command_url : tel.lcm_url;
+    co.channel_prefix = tel.channel_prefix;
+    co.policy.token = telemetry::make_command_token();
+    if (!cli.command_token_file.empty()) {
+      std::string t = tools::read_text_file(cli.command_token_file);
+      while (!t.empty() && (t.back() == '\n' || t.back() == '\r' || t.back() == ' ')) t.pop_back();
+      co.policy.token = t;
+    }
+    try {
+      commands = std::make_unique<telemetry::CommandListener>(co);
+    } catch (const std::invalid_argument& e) {  // only the token file's token can be bad
+      throw ConfigError(cli.command_token_file, "token", e.what());
+    }
+    loop.set_commands(&commands->accepted(), &commands->rejected());
+    std::printf("backdrive-run: taking pause, resume and stop on %s (%s); session token %s\n",
+                commands->channel().c_str(), co.lcm_url ? co.lcm_url->c_str() : "LCM default", commands->token().c_str());
+    std::fflush(stdout);
+  }
 
   if (!cli.json) {
     char duration[32];
@@ -294,6 +327,7 @@ int run_on(const M& model, Setup& s, const CliOptions& cli, DeviceT& device_ref,
   const runtime::LoopResult result =
       therapy ? therapy->run([&] { return loop.run(*device, *stages.law); }, [&] { loop.request_stop(); })
               : loop.run(*device, *stages.law);
+  if (commands) commands->stop();
   publisher.stop();
   const double wall_s = static_cast<double>(runtime::monotonic_ns() - wall0) * 1e-9;
   const std::string device_text = device->status_text();
@@ -337,6 +371,12 @@ int run_on(const M& model, Setup& s, const CliOptions& cli, DeviceT& device_ref,
       {"hal", cli.hal},
       {"device_status", device_text},
   };
+  if (commands) {
+    out["commands"] = {{"channel", commands->channel()}, {"received", commands->received()},
+                       {"taken", st.commands_accepted}, {"refused_logged", st.commands_rejected},
+                       {"refusals_not_logged", commands->rejections_dropped() + commands->rejected().size()},
+                       {"taken_dropped", commands->accepted_dropped()}};
+  }
   if constexpr (requires { device->frames_received(); }) {  // --hal socketcan: the bus as the device saw it
     const auto& c = device->bus().counters();
     out["can"] = {{"frames_received", device->frames_received()}, {"foreign_frames", device->foreign_frames()},
@@ -458,6 +498,13 @@ int main(int argc, char** argv) {
   app.add_option("--log", cli.log, "write an LCM event log (lcm-logplayer plays it)");
   app.add_option("--lcm-url", cli.lcm_url, "LCM provider URL (default: LCM's own default; tests use memq://)");
   app.add_option("--channel-prefix", cli.channel_prefix, "prefix of the channel names BD_STATE, BD_LOOP_STATS, BD_EVENT, BD_CONFIG");
+  app.add_flag("--accept-commands", cli.accept_commands,
+               "take pause, resume and stop from PREFIX+BD_COMMAND (off by default; prints the session token "
+               "commands must carry; docs/telemetry.md)");
+  app.add_option("--command-url", cli.command_url,
+                 "--accept-commands: the LCM URL commands come from (default: the telemetry's, --lcm-url)");
+  app.add_option("--command-token-file", cli.command_token_file,
+                 "--accept-commands: read the session token (32 lowercase hex digits) from FILE instead of drawing one");
   app.add_flag("--json", cli.json, "print the run's statistics as one JSON object, the last line of stdout");
   app.add_flag("--no-realtime", cli.no_realtime, "do not ask for SCHED_FIFO, mlockall and CPU affinity");
   app.add_option("--patient", cli.patient,
@@ -548,6 +595,10 @@ int main(int argc, char** argv) {
                             "' uses the handle's measured force, and over CAN that needs the F/T sensor's "
                             "hal.ft_sensor section (docs/can.md, F/T sensor on CAN); or run a law without it (simple, "
                             "joint, channel, mic)");
+    }
+    if ((cli.command_url || !cli.command_token_file.empty()) && !cli.accept_commands) {
+      throw ConfigError("(command line)", cli.command_url ? "--command-url" : "--command-token-file",
+                        "belongs to --accept-commands (commands are off by default)");
     }
     if (cli.lcm_url) s.file.telemetry.lcm_url = *cli.lcm_url;
     if (cli.channel_prefix) s.file.telemetry.channel_prefix = *cli.channel_prefix;

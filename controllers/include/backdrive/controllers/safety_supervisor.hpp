@@ -31,6 +31,8 @@
 //   kFaultEstop          e-stop pressed
 //   kFaultDevice         the device's read() did not return kOk (and no e-stop)
 //   kFaultOverrun        TickTiming::consecutive_overruns reached the loop's limit
+//   kFaultOperatorStop   TickTiming::operator_stop: an operator's stop from the command
+//                        channel (backdrive/telemetry/commands.hpp); the damped stop
 //   any bit the law raises in its output (kFaultIkFailed)
 //
 // Safe mode (latched; only reset_faults() leaves it, and only when no fault is
@@ -322,6 +324,7 @@ class SafetySupervisor final : public SafetyStage<M::kDof, M::kTaskDim> {
         ctx.timing.consecutive_overruns >= ctx.timing.max_consecutive_overruns) {
       f |= kFaultOverrun;
     }
+    if (ctx.timing.operator_stop) f |= kFaultOperatorStop;
     if (!read_ok) return f;  // nothing else of this tick can be trusted
     const bool finite = in.joint.position.allFinite() && in.joint.velocity.allFinite() &&
                         in.task.position.allFinite() && in.task.velocity.allFinite() &&

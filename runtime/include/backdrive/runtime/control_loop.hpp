@@ -38,7 +38,9 @@
 // the loop ticking until the stage's sequence is over (settled(): the
 // supervisor's damping, then its ramp to zero), then stops. A failed read or
 // write stops at once (on a failed read the supervisor has written zero
-// torque on that tick). In ClockMode::kFast the loop does not sleep and time is simulated
+// torque on that tick). An operator's stop from the command channel
+// (set_commands) is the safety stage's safe mode, from the tick it is taken
+// on. In ClockMode::kFast the loop does not sleep and time is simulated
 // (k·P): nothing depends on the wall clock, so the same inputs give the same log.
 
 #include "backdrive/config/error.hpp"
@@ -52,6 +54,7 @@
 #include "backdrive/runtime/realtime.hpp"
 #include "backdrive/runtime/tasks.hpp"
 #include "backdrive/runtime/tick.hpp"
+#include "backdrive/telemetry/commands.hpp"
 #include "backdrive/telemetry/record.hpp"
 
 #include <algorithm>
@@ -107,6 +110,8 @@ struct LoopStatistics {
   std::int64_t first_fault_slot = -1;  // the slot of the first tick with a fault bit
   double loop_time_s = 0.0;          // schedule time covered (ticks + missed) · P
   double wall_time_s = 0.0;          // wall-clock duration of the run
+  std::int64_t commands_accepted = 0;  // operator commands taken (set_commands)
+  std::int64_t commands_rejected = 0;  // refused ones the loop logged
 };
 
 struct LoopResult {
@@ -196,6 +201,18 @@ class ControlLoop {
   void set_telemetry(telemetry::TelemetryRing* ring) noexcept { ring_ = ring; }
   /// Sees every tick after the plant advance, on the ticking thread.
   void set_observer(Observer observer) { observer_ = std::move(observer); }
+  /// The operator's command rings (not owned; nullptr: no commands, the
+  /// default). Before each tick the loop takes every accepted command and up
+  /// to kRejectionsPerTick refusals, and logs each as a BD_EVENT "command".
+  /// stop: the safety stage sees TickTiming::operator_stop from that tick on
+  /// (the supervisor's safe mode, kFaultOperatorStop); pause: the law's torque
+  /// ramps to zero over ramp_down_s and stays there (the safety stage's own
+  /// output, its workspace wall, still acts); resume: it ramps back to the law's.
+  void set_commands(telemetry::CommandRing* accepted, telemetry::CommandRing* rejected) noexcept {
+    commands_accepted_ = accepted;
+    commands_rejected_ = rejected;
+  }
+  static constexpr int kRejectionsPerTick = 2;
 
   /// Run `law` until the duration elapses or a stop. Configures and activates the
   /// device if it is not active, deactivates it at the end. Blocks the caller;
@@ -232,6 +249,9 @@ class ControlLoop {
   template <class Device>
   LoopResult run_with(Device& device, Law& law) {
     stop_requested_.store(false, std::memory_order_relaxed);
+    operator_stop_ = false;
+    paused_ = false;
+    pause_scale_ = 1.0;
     stats_ = LoopStatistics{};
     stats_.clock = options_.clock;
     result_ = LoopResult{};
@@ -418,6 +438,13 @@ class ControlLoop {
         clock.torque_scale = ramp_slots > 0 ? std::clamp(static_cast<double>(ramp_end - slot) / static_cast<double>(ramp_slots), 0.0, 1.0)
                                             : 0.0;
       }
+      if (commands_accepted_ != nullptr || commands_rejected_ != nullptr) take_commands(clock);
+      timing.operator_stop = operator_stop_;
+      if (paused_ || pause_scale_ < 1.0) {
+        const double step = 1.0 / static_cast<double>(std::max<std::int64_t>(1, ramp_slots));
+        pause_scale_ = std::clamp(pause_scale_ + (paused_ ? -step : step), 0.0, 1.0);
+        clock.torque_scale = std::min(clock.torque_scale, pause_scale_);
+      }
       prev_wake = wake;
       first = false;
 
@@ -523,6 +550,42 @@ class ControlLoop {
     result_.reason = reason;
   }
 
+  /// The operator's commands waiting before this tick: act on and log each.
+  void take_commands(const TickClock& clock) noexcept {
+    telemetry::CommandRecord c;
+    auto log = [&](const telemetry::CommandRecord& r, bool taken) noexcept {
+      char text[96];
+      const double v[3] = {static_cast<double>(r.command), static_cast<double>(r.sequence),
+                           static_cast<double>(r.size_bytes)};
+      if (taken) {
+        std::snprintf(text, sizeof text, "%s taken (sequence %lld, from %s)", telemetry::to_string(r.command),
+                      static_cast<long long>(r.sequence), r.issuer[0] != '\0' ? r.issuer : "?");
+      } else {
+        std::snprintf(text, sizeof text, "refused, %s: %s, sequence %lld, %lld bytes, from %s",
+                      telemetry::to_string(r.verdict), telemetry::to_string(r.command),
+                      static_cast<long long>(r.sequence), static_cast<long long>(r.size_bytes),
+                      r.issuer[0] != '\0' ? r.issuer : "?");
+      }
+      sink_.event(telemetry::EventType::kCommand, static_cast<std::int32_t>(r.verdict), v, text, clock.time_s,
+                  clock.utime);
+    };
+    while (commands_accepted_ != nullptr && commands_accepted_->try_pop(c)) {
+      if (c.verdict != telemetry::CommandVerdict::kAccepted) continue;  // only the gate pushes here
+      ++stats_.commands_accepted;
+      log(c, true);
+      switch (c.command) {
+        case telemetry::Command::kStop: operator_stop_ = true; break;
+        case telemetry::Command::kPause: paused_ = true; break;
+        case telemetry::Command::kResume: paused_ = false; break;
+        case telemetry::Command::kNone: break;
+      }
+    }
+    for (int i = 0; i < kRejectionsPerTick && commands_rejected_ != nullptr && commands_rejected_->try_pop(c); ++i) {
+      ++stats_.commands_rejected;
+      log(c, false);
+    }
+  }
+
   M model_;
   LoopOptions options_;
   std::int64_t period_ns_ = 1'000'000;
@@ -535,6 +598,11 @@ class ControlLoop {
   TelemetryOut sink_;
   Observer observer_;
   std::atomic<bool> stop_requested_{false};
+  telemetry::CommandRing* commands_accepted_ = nullptr;
+  telemetry::CommandRing* commands_rejected_ = nullptr;
+  bool operator_stop_ = false;  // latched for the rest of the run
+  bool paused_ = false;
+  double pause_scale_ = 1.0;
   LoopStatistics stats_;
   LoopResult result_;
   bool rt_fifo_ = false;

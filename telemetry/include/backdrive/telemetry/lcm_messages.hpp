@@ -13,6 +13,7 @@
 #pragma GCC diagnostic ignored "-Wconversion"
 #pragma GCC diagnostic ignored "-Wsign-conversion"
 #pragma GCC diagnostic ignored "-Wpedantic"  // nested types compare a void* with a function pointer
+#include "backdrive_lcm/lcmt_command.hpp"
 #include "backdrive_lcm/lcmt_config.hpp"
 #include "backdrive_lcm/lcmt_event.hpp"
 #include "backdrive_lcm/lcmt_loop_stats.hpp"

@@ -27,6 +27,8 @@ enum class EventType : std::int16_t {
   kSafeMode = 6,
   kOverrun = 7,
   kTask = 8,  // a task event (code: TaskEventKind, value: its payload; backdrive/task_stage.hpp)
+  kCommand = 9,  // an operator's command, taken or refused (code: CommandVerdict, value: command, sequence, size;
+                 // backdrive/telemetry/commands.hpp)
 };
 const char* to_string(EventType t) noexcept;
 
