@@ -61,6 +61,13 @@ backdrive_layer(identification DEPENDS backdrive_core HEADER_LIBS Ceres::ceres)
 backdrive_layer(telemetry DEPENDS backdrive_config HEADER_LIBS PkgConfig::LCM)
 target_include_directories(backdrive_telemetry INTERFACE $<BUILD_INTERFACE:${BACKDRIVE_LCMTYPES_INCLUDE_DIR}>)
 add_dependencies(backdrive_telemetry_objects backdrive_lcmtypes)
+# LCM 1.3's generated code encodes a double by reading it through an int64_t*
+# (lcm_coretypes.h): undefined under strict aliasing, and at -O3 GCC moved a
+# field's store past its encoding (a test's message came out with time_s 0).
+# Every target that encodes or decodes lcmt_* is built with -fno-strict-aliasing
+# (this, tools/CMakeLists.txt, tests/CMakeLists.txt; docs/telemetry.md).
+set(BACKDRIVE_LCM_CODE_FLAGS -fno-strict-aliasing)
+target_compile_options(backdrive_telemetry_objects PRIVATE ${BACKDRIVE_LCM_CODE_FLAGS})
 if(TARGET backdrive_header_check_telemetry)
   add_dependencies(backdrive_header_check_telemetry backdrive_lcmtypes)
 endif()

@@ -29,6 +29,20 @@ struct TaskEvent {
   char text[64] = {};
 };
 
+/// A game's result, for telemetry (BD_GAME): what the therapy task measured and
+/// chose at the end of a game (analysis::GameResult, in the patient record's terms).
+struct GameSummary {
+  double time_s = 0.0;
+  int game = 0;
+  int games = 0;
+  int moves = 0;
+  double t_m_s = 0.0, k_N_per_m = 0.0;              // in force during the game
+  double t_m_after_s = 0.0, k_after_N_per_m = 0.0;  // chosen for the next
+  bool updated = false;
+  int speed_level = 0, deviation_level = 0;
+  double initiation = 0.0, moving = 0.0, aiming = 0.0, reaching = 0.0;  // the display scores, 0..1
+};
+
 template <int TaskDim>
 struct TaskReference {
   static constexpr int kMaxEvents = 4;
@@ -40,6 +54,8 @@ struct TaskReference {
   MoveGuidance<TaskDim> move{};                   // the move presented (laws that shape their force around it)
   TaskEvent events[kMaxEvents];                   // this tick's task events (published by the tick)
   int num_events = 0;
+  bool game_ended = false;                        // a game ended this tick: `game` holds its result
+  GameSummary game{};
 
   /// Adds an event (dropped when kMaxEvents are already there). RT-safe.
   void add_event(TaskEventKind kind, double v0, double v1, double v2, const char* text) noexcept {

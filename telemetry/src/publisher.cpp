@@ -45,7 +45,7 @@ struct Publisher::Impl {
   lcm_t* lcm = nullptr;
   lcm_eventlog_t* log = nullptr;
   bool has_sink() const noexcept { return lcm != nullptr || log != nullptr; }
-  std::string ch_state, ch_stats, ch_event, ch_config;
+  std::string ch_state, ch_stats, ch_event, ch_config, ch_game;
   std::thread thread;
   std::atomic<bool> stop{false};
   bool started = false;
@@ -56,6 +56,7 @@ struct Publisher::Impl {
   backdrive_lcm::lcmt_robot_state state_msg;
   backdrive_lcm::lcmt_loop_stats stats_msg;
   backdrive_lcm::lcmt_event event_msg;
+  backdrive_lcm::lcmt_game game_msg;
   std::uint32_t since_handle = 0;
 
   explicit Impl(PublisherOptions o) : options(std::move(o)), ring(options.ring_capacity) {
@@ -64,6 +65,7 @@ struct Publisher::Impl {
     ch_stats = p + "BD_LOOP_STATS";
     ch_event = p + "BD_EVENT";
     ch_config = p + "BD_CONFIG";
+    ch_game = p + "BD_GAME";
     if (options.publish_to_bus) {
       lcm = lcm_create(options.lcm_url ? options.lcm_url->c_str() : nullptr);
       if (lcm == nullptr) {
@@ -204,6 +206,28 @@ struct Publisher::Impl {
         for (int i = 0; i < 3; ++i) m.value[i] = e.value[i];
         m.text.assign(e.text, strnlen(e.text, sizeof(e.text)));
         send(ch_event, r.utime, m);
+        break;
+      }
+      case RecordKind::kGame: {
+        const GameRecord& g = r.game;
+        auto& m = game_msg;
+        m.utime = r.utime;
+        m.time_s = g.time_s;
+        m.game = g.game;
+        m.games = g.games;
+        m.moves = g.moves;
+        m.t_m_s = g.t_m_s;
+        m.k_N_per_m = g.k_N_per_m;
+        m.t_m_after_s = g.t_m_after_s;
+        m.k_after_N_per_m = g.k_after_N_per_m;
+        m.updated = g.updated;
+        m.speed_level = g.speed_level;
+        m.deviation_level = g.deviation_level;
+        m.initiation = g.initiation;
+        m.moving = g.moving;
+        m.aiming = g.aiming;
+        m.reaching = g.reaching;
+        send(ch_game, r.utime, m);
         break;
       }
     }

@@ -78,6 +78,37 @@ TEST(TherapySession, TwoGamesWriteTheRecordTheLogTheReportAndTheNextSessionGoesO
   EXPECT_EQ(session_ends, 1);
   EXPECT_GE(initiations + timeouts, 32) << "each move's wall starts by an initiation or a timeout";
   EXPECT_GT(initiations, 16) << "the simulated patient starts most moves by itself (some just after the timeout)";
+  // BD_GAME: one message per game, the same numbers as the record (the view's score bars).
+  std::vector<backdrive_lcm::lcmt_game> games;
+  {
+    lcm::LogFile f(log.string(), "r");
+    while (const lcm::LogEvent* ev = f.readNextEvent()) {
+      if (ev->channel != "BD_GAME") continue;
+      backdrive_lcm::lcmt_game g;
+      ASSERT_EQ(g.decode(ev->data, 0, ev->datalen), ev->datalen);
+      games.push_back(g);
+    }
+  }
+  ASSERT_EQ(games.size(), 2U);
+  for (std::size_t i = 0; i < 2; ++i) {
+    const auto& g = games[i];
+    const auto& e = s1.games[i];
+    EXPECT_EQ(g.game, e.game);
+    EXPECT_EQ(g.games, 2);
+    EXPECT_EQ(g.moves, e.moves);
+    EXPECT_DOUBLE_EQ(g.t_m_s, e.t_m_s);
+    EXPECT_DOUBLE_EQ(g.k_N_per_m, e.k_N_per_m);
+    EXPECT_DOUBLE_EQ(g.t_m_after_s, e.t_m_after_s);
+    EXPECT_DOUBLE_EQ(g.k_after_N_per_m, e.k_after_N_per_m);
+    EXPECT_EQ(g.updated, e.updated);
+    EXPECT_EQ(g.speed_level, e.speed_level);
+    EXPECT_EQ(g.deviation_level, e.deviation_level);
+    EXPECT_DOUBLE_EQ(g.initiation, e.initiation);
+    EXPECT_DOUBLE_EQ(g.moving, e.moving);
+    EXPECT_DOUBLE_EQ(g.aiming, e.aiming);
+    EXPECT_DOUBLE_EQ(g.reaching, e.reaching);
+    EXPECT_DOUBLE_EQ(g.time_s, e.time_s);
+  }
 
   // Session 2 continues from the record.
   const auto r2 = run_process(session(record, 1));

@@ -765,6 +765,23 @@ class TherapyTask final : public TaskStage<Dof, TaskDim> {
     std::snprintf(text, sizeof text, "game %d: t_m %.3f s, k %.1f N/m", g.result.game, g.result.t_m_after,
                   g.result.k_after);
     ref.add_event(TaskEventKind::kGameEnd, g.result.game, g.result.t_m_after, g.result.k_after, text);
+    GameSummary& s = ref.game;  // BD_GAME
+    ref.game_ended = true;
+    s.time_s = g.time_s;
+    s.game = g.result.game;
+    s.games = spec_.games;
+    s.moves = g.result.moves;
+    s.t_m_s = g.result.t_m_before;
+    s.k_N_per_m = g.result.k_before;
+    s.t_m_after_s = g.result.t_m_after;
+    s.k_after_N_per_m = g.result.k_after;
+    s.updated = g.result.updated;
+    s.speed_level = g.result.speed_level;
+    s.deviation_level = g.result.deviation_level;
+    s.initiation = g.result.initiated;
+    s.moving = g.result.moving_to_target;
+    s.aiming = g.result.aiming;
+    s.reaching = g.result.reaching;
   }
 
   Clock clock_;

@@ -229,6 +229,18 @@ class Tick {
                      clock.utime);
       }
     }
+    if (task_ran && ref.game_ended && sink_ != nullptr) {
+      telemetry::Record r;
+      r.kind = telemetry::RecordKind::kGame;
+      r.utime = clock.utime;
+      const GameSummary& g = ref.game;
+      r.game = telemetry::GameRecord{g.time_s,        g.game,       g.games,       g.moves,          g.t_m_s,
+                                     g.k_N_per_m,     g.t_m_after_s, g.k_after_N_per_m, g.updated,
+                                     static_cast<std::int8_t>(g.speed_level),
+                                     static_cast<std::int8_t>(g.deviation_level), g.initiation, g.moving, g.aiming,
+                                     g.reaching};
+      sink_->push(r);
+    }
     // --- safety admits, law, safety limits
     const SafetyContext<kDof, kTask> ctx{in_, meas_, rep.read_status, timing};
     const bool admitted = safety_->admit(ctx);

@@ -5,6 +5,9 @@
 // log tools, the tests. The generated code uses C-style casts and shadowing,
 // so it is included here with those warnings silenced and project code keeps
 // -Werror. Needs LCM's headers (liblcm-dev): the rest of the library does not.
+// LCM 1.3's encoders read a double through an int64_t*: compile code that
+// encodes or decodes these types with -fno-strict-aliasing (the project does;
+// at -O3 without it GCC has moved a field's store past its encoding).
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wold-style-cast"
 #pragma GCC diagnostic ignored "-Wuseless-cast"
@@ -16,6 +19,7 @@
 #include "backdrive_lcm/lcmt_command.hpp"
 #include "backdrive_lcm/lcmt_config.hpp"
 #include "backdrive_lcm/lcmt_event.hpp"
+#include "backdrive_lcm/lcmt_game.hpp"
 #include "backdrive_lcm/lcmt_loop_stats.hpp"
 #include "backdrive_lcm/lcmt_robot_state.hpp"
 #pragma GCC diagnostic pop

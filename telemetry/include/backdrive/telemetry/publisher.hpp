@@ -5,7 +5,7 @@
 // application that includes it needs no LCM headers.
 //
 // Channels: PREFIX + BD_STATE (every tick), BD_LOOP_STATS (1 Hz), BD_EVENT,
-// BD_CONFIG (once, first in the log).
+// BD_GAME (a therapy game's result), BD_CONFIG (once, first in the log).
 // Log timestamps are the records' utime: simulated time in --fast mode (so the
 // log is byte-identical for the same config and seed), wall clock otherwise.
 

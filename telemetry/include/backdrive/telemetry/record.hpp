@@ -15,7 +15,7 @@ namespace backdrive::telemetry {
 inline constexpr int kMaxJoints = 8;
 inline constexpr int kMaxTask = 6;
 
-enum class RecordKind : std::uint8_t { kState = 0, kStats = 1, kEvent = 2 };
+enum class RecordKind : std::uint8_t { kState = 0, kStats = 1, kEvent = 2, kGame = 3 };
 
 /// lcmt_event.type
 enum class EventType : std::int16_t {
@@ -104,6 +104,16 @@ struct EventRecord {
   char text[96];  // NUL-terminated
 };
 
+/// A therapy game's result (lcmt_game, BD_GAME).
+struct GameRecord {
+  double time_s;
+  std::int32_t game, games, moves;
+  double t_m_s, k_N_per_m, t_m_after_s, k_after_N_per_m;
+  bool updated;
+  std::int8_t speed_level, deviation_level;
+  double initiation, moving, aiming, reaching;
+};
+
 struct Record {
   RecordKind kind = RecordKind::kState;
   std::int64_t utime = 0;  // log timestamp, us
@@ -111,6 +121,7 @@ struct Record {
     StateRecord state;
     StatsRecord stats;
     EventRecord event;
+    GameRecord game;
   };
   Record() noexcept : state{} {}
 };
