@@ -8,6 +8,7 @@ target_include_directories(backdrive_test_common PUBLIC ${CMAKE_CURRENT_SOURCE_D
 target_link_libraries(backdrive_test_common PUBLIC
   backdrive::backdrive backdrive_identification backdrive_warnings GTest::gtest GTest::gmock
   nlohmann_json::nlohmann_json Ceres::ceres PkgConfig::LCM urdfdom::urdfdom_model yaml-cpp)
+target_compile_options(backdrive_test_common PUBLIC ${BACKDRIVE_LCM_CODE_FLAGS})  # lcmt_* code (CMakeLists.txt)
 target_compile_definitions(backdrive_test_common PUBLIC
   BACKDRIVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   BACKDRIVE_BINARY_DIR="${PROJECT_BINARY_DIR}"
@@ -23,6 +24,7 @@ endif()
 # unit suite runs (test_sysid_manus_tables runs backdrive-sysid): the sanitizer
 # job builds only this, so it does not compile the experiments, the replay or the
 # runner a second time. A unit suite that starts another tool adds it here.
+find_program(BACKDRIVE_XVFB_RUN xvfb-run)
 add_custom_target(backdrive_unit_tests)
 foreach(_tool backdrive-sysid)
   if(TARGET ${_tool})
@@ -36,8 +38,12 @@ foreach(label unit sim vm perf)
   file(GLOB _suites CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${label}/test_*.cpp)
   foreach(src ${_suites})
     get_filename_component(name ${src} NAME_WE)
-    if(name STREQUAL "test_therapy_report" AND NOT TARGET backdrive_tool_common)
+    if((name STREQUAL "test_therapy_report" OR name STREQUAL "test_view_model") AND NOT TARGET backdrive_tool_common)
       continue()  # it tests tools/common
+    endif()
+    if(name STREQUAL "test_view_screenshot" AND (NOT BACKDRIVE_BUILD_VIEW OR NOT BACKDRIVE_XVFB_RUN))
+      message(STATUS "test_view_screenshot left out: needs backdrive-view and xvfb-run (tools/quickstart.sh deps)")
+      continue()
     endif()
     add_executable(${name} ${src})
     target_link_libraries(${name} PRIVATE backdrive_test_common GTest::gtest_main)
@@ -67,6 +73,10 @@ foreach(label unit sim vm perf)
     endif()
   endforeach()
 endforeach()
+
+if(TARGET test_view_screenshot)
+  target_compile_definitions(test_view_screenshot PRIVATE BACKDRIVE_XVFB_RUN="${BACKDRIVE_XVFB_RUN}")
+endif()
 
 # (tests/scripts/*.cmake are cmake -P helpers, not included.)
 # Tests that are whole programs rather than GoogleTest cases (the installed

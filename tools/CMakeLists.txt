@@ -9,11 +9,13 @@ file(GLOB _tool_common CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/common/*.cp
 add_library(backdrive_tool_common STATIC ${_tool_common})
 target_include_directories(backdrive_tool_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_link_libraries(backdrive_tool_common PUBLIC backdrive::backdrive PRIVATE backdrive_warnings)
+target_compile_options(backdrive_tool_common PUBLIC ${BACKDRIVE_LCM_CODE_FLAGS})  # lcmt_* code (CMakeLists.txt)
 
 add_library(backdrive_tool_deps INTERFACE)
 target_link_libraries(backdrive_tool_deps INTERFACE
   backdrive::backdrive backdrive_tool_common backdrive_identification backdrive_warnings CLI11::CLI11 nlohmann_json::nlohmann_json
   Ceres::ceres PkgConfig::LCM urdfdom::urdfdom_model yaml-cpp)
+target_compile_options(backdrive_tool_deps INTERFACE ${BACKDRIVE_LCM_CODE_FLAGS})
 target_compile_definitions(backdrive_tool_deps INTERFACE
   BACKDRIVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   BACKDRIVE_INSTALL_ROBOTS_DIR="${CMAKE_INSTALL_FULL_DATADIR}/backdrive/robots")
@@ -25,10 +27,28 @@ foreach(src ${_single})
   target_link_libraries(${name} PRIVATE backdrive_tool_deps)
   install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endforeach()
+# backdrive-view (the live view) needs Dear ImGui with its GLFW and OpenGL 3
+# backends (Debian's libimgui-dev carries both in libimgui.a), GLFW and OpenGL;
+# without them it is left out with a note, and so is its screenshot test.
+pkg_check_modules(IMGUI QUIET IMPORTED_TARGET imgui)  # with stb, which libimgui.a's font code needs
+pkg_check_modules(GLFW3 QUIET IMPORTED_TARGET glfw3)
+set(OpenGL_GL_PREFERENCE GLVND)
+find_package(OpenGL QUIET)
+if(IMGUI_FOUND AND GLFW3_FOUND AND TARGET OpenGL::GL)
+  set(BACKDRIVE_BUILD_VIEW ON)
+else()
+  set(BACKDRIVE_BUILD_VIEW OFF)
+  message(STATUS "backdrive-view left out: needs libimgui-dev, libglfw3-dev and libgl-dev (tools/quickstart.sh deps)")
+endif()
+set(BACKDRIVE_BUILD_VIEW ${BACKDRIVE_BUILD_VIEW} PARENT_SCOPE)
+
 file(GLOB _dirs LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/backdrive-*)
 foreach(dir ${_dirs})
   if(IS_DIRECTORY ${dir})
     get_filename_component(name ${dir} NAME)
+    if(name STREQUAL "backdrive-view" AND NOT BACKDRIVE_BUILD_VIEW)
+      continue()
+    endif()
     file(GLOB _srcs CONFIGURE_DEPENDS ${dir}/*.cpp)
     if(NOT _srcs)
       continue()
@@ -38,6 +58,9 @@ foreach(dir ${_dirs})
     install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   endif()
 endforeach()
+if(BACKDRIVE_BUILD_VIEW)
+  target_link_libraries(backdrive-view PRIVATE PkgConfig::IMGUI PkgConfig::GLFW3 OpenGL::GL ${CMAKE_DL_LIBS})
+endif()
 
 
 # backdrive-bench: the Google Benchmark suite (tools/bench/*.cpp, one binary;
