@@ -48,9 +48,11 @@ foreach(label unit sim vm perf)
     add_executable(${name} ${src})
     target_link_libraries(${name} PRIVATE backdrive_test_common GTest::gtest_main)
     # Suites that read machine-wide state another test's run would change
-    # (the PM QoS request of a real-time loop) run alone.
+    # (the PM QoS request of a real-time loop) run alone, and so do the perf
+    # suites' throughput floors (test_rerun_speed: x919 alone, x455 beside
+    # another suite on this two-core host).
     set(_serial FALSE)
-    if(name STREQUAL "test_realtime_pm_qos")
+    if(name STREQUAL "test_realtime_pm_qos" OR label STREQUAL "perf")
       set(_serial TRUE)
     endif()
     if(label STREQUAL "vm")

@@ -109,7 +109,7 @@ CommandRecord CommandGate::judge(const void* data, std::size_t size, std::int64_
     return r;
   }
   backdrive_lcm::lcmt_command msg;
-  if (data == nullptr || size == 0 || msg.decode(data, 0, static_cast<int>(size)) != static_cast<int>(size)) {
+  if (!decode_message(static_cast<const std::uint8_t*>(data), size, msg)) {
     r.verdict = CommandVerdict::kMalformed;
     return r;
   }
@@ -129,6 +129,14 @@ CommandRecord CommandGate::judge(const void* data, std::size_t size, std::int64_
   }
   if (!equal_constant_time(msg.token, policy_.token)) {
     r.verdict = CommandVerdict::kBadToken;
+    return r;
+  }
+  // A stop is taken whatever its sequence and rate: it can only bring the
+  // robot to rest, so neither a replayed nor a repeated one does harm, and
+  // neither a used-up bucket nor a sequence pushed up by others may hold it back.
+  if (r.command == Command::kStop) {
+    r.verdict = CommandVerdict::kAccepted;
+    last_sequence_ = std::max(last_sequence_, msg.sequence);
     return r;
   }
   if (msg.sequence <= last_sequence_) {

@@ -67,7 +67,7 @@ TEST(RunCommands, AStopFromTheChannelIsSafeModeAndEverythingIsLogged) {
   std::ofstream(token) << kToken << "\n";
   std::vector<std::uint8_t> big(300, 0x11);
   write_commands(cmds, {command(1, 3, "ffffffffffffffffffffffffffffffff"), big, std::vector<std::uint8_t>(20, 0x7),
-                        command(1, 9), command(1, 1), command(1, 3), command(2, 3)});
+                        command(1, 9), command(1, 1), command(1, 2), command(2, 3)});  // (1, 2): a replayed resume
   const auto r = run_process({backdrive_run(), "--fast", "--duration", "20", "--seed", "1", "--lcm-url", "memq://",
                               "--log", log.string(), "--accept-commands", "--command-url",
                               "file://" + cmds.string() + "?speed=0", "--command-token-file", token.string(), "--json"});

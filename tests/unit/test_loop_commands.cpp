@@ -78,9 +78,10 @@ TEST(LoopCommands, AStopIsSafeModeOnTheNextTick) {
 }
 
 // Pause: the law's torque ramps to zero over ramp_down_s (100 ticks) and stays
-// there; resume: it ramps back. The run itself goes on to its duration.
+// there; resume: it ramps back over max(ramp_down_s, 1 s) = 1000 ticks. The run
+// itself goes on to its duration.
 TEST(LoopCommands, PauseRampsTheLawsTorqueToZeroAndResumeRampsItBack) {
-  Loop loop(GantryModel{}, fast_options(1.0));
+  Loop loop(GantryModel{}, fast_options(2.0));
   CommandRing accepted(16), rejected(16);
   loop.set_commands(&accepted, &rejected);
   FakeDevice dev;
@@ -97,16 +98,18 @@ TEST(LoopCommands, PauseRampsTheLawsTorqueToZeroAndResumeRampsItBack) {
   });
   const auto r = loop.run(dev, [&](const Loop::State&) { return Vector2(2.0, 0.0); });
   EXPECT_EQ(r.reason, runtime::ExitReason::kCompleted);
-  ASSERT_EQ(scale.size(), 1000U);
+  ASSERT_EQ(scale.size(), 2000U);
   EXPECT_DOUBLE_EQ(scale[99], 1.0);
   EXPECT_NEAR(scale[100], 0.99, 1e-12);  // the first paused tick
   EXPECT_NEAR(scale[149], 0.5, 1e-12);
   EXPECT_DOUBLE_EQ(scale[199], 0.0);
   for (std::size_t i = 199; i < 400; ++i) ASSERT_DOUBLE_EQ(tau[i], 0.0) << i;
   for (std::size_t i = 101; i < 200; ++i) ASSERT_LT(scale[i], scale[i - 1]) << i;  // a ramp, not a step
-  EXPECT_NEAR(scale[449], 0.5, 1e-12);
-  EXPECT_DOUBLE_EQ(scale[499], 1.0);
-  EXPECT_DOUBLE_EQ(tau[600], 2.0);
+  EXPECT_NEAR(scale[400], 0.001, 1e-12);
+  EXPECT_NEAR(scale[899], 0.5, 1e-12);
+  EXPECT_NEAR(scale[1398], 0.999, 1e-9);
+  EXPECT_DOUBLE_EQ(scale[1399], 1.0);
+  EXPECT_DOUBLE_EQ(tau[1600], 2.0);
   EXPECT_EQ(loop.statistics().fault_bits, 0U);
   EXPECT_EQ(loop.statistics().commands_accepted, 2);
 }

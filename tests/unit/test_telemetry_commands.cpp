@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <filesystem>
 #include <string>
 #include <thread>
@@ -92,6 +93,13 @@ TEST(CommandGate, EveryKindOfBadMessageIsRefusedWithItsReason) {
   }
   // nothing so far was accepted
   EXPECT_EQ(g.last_sequence(), 0);
+  // LCM 1.3's decoder throws on a string length of 0 or below: refused, not a crash
+  for (const std::int32_t len : {0, -1, -1000, std::numeric_limits<std::int32_t>::min()}) {
+    auto bad = encode(1, 3);
+    const std::size_t at = 8 + 8 + 8;  // fingerprint, utime, sequence: the token's length
+    for (int i = 0; i < 4; ++i) bad[at + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(static_cast<std::uint32_t>(len) >> (24 - 8 * i));
+    EXPECT_EQ(g.judge(bad.data(), bad.size(), 0).verdict, CommandVerdict::kMalformed) << len;
+  }
   // replay: the same sequence twice, an older one
   const auto first = encode(5, 1);
   EXPECT_EQ(g.judge(first.data(), first.size(), 0).verdict, CommandVerdict::kAccepted);
@@ -100,6 +108,17 @@ TEST(CommandGate, EveryKindOfBadMessageIsRefusedWithItsReason) {
   EXPECT_EQ(g.judge(older.data(), older.size(), 0).verdict, CommandVerdict::kReplayed);
   const auto negative = encode(-1, 2);
   EXPECT_EQ(g.judge(negative.data(), negative.size(), 0).verdict, CommandVerdict::kReplayed);
+  // a stop is taken whatever its sequence (a repeat does no harm) ...
+  const auto old_stop = encode(1, 3);
+  EXPECT_EQ(g.judge(old_stop.data(), old_stop.size(), 0).verdict, CommandVerdict::kAccepted);
+  EXPECT_EQ(g.last_sequence(), 5);
+  // ... and a sender who pushed the sequence up cannot hold back the panel's stop
+  const auto pushed = encode(std::numeric_limits<std::int64_t>::max(), 1);
+  EXPECT_EQ(g.judge(pushed.data(), pushed.size(), 0).verdict, CommandVerdict::kAccepted);
+  const auto panel_pause = encode(6, 1);
+  EXPECT_EQ(g.judge(panel_pause.data(), panel_pause.size(), 0).verdict, CommandVerdict::kReplayed);
+  const auto panel_stop = encode(6, 3);
+  EXPECT_EQ(g.judge(panel_stop.data(), panel_stop.size(), 0).verdict, CommandVerdict::kAccepted);
 }
 
 TEST(CommandGate, NonPrintableIssuerCharactersAreMasked) {
@@ -132,6 +151,9 @@ TEST(CommandGate, TheRateLimitAllowsTheBurstThenTheRate) {
   // a rate-limited command does not use its sequence: resending it later works
   const auto again = encode(seq, 1);
   EXPECT_EQ(g.judge(again.data(), again.size(), 11'000'000'000).verdict, CommandVerdict::kAccepted);
+  for (int i = 0; i < 3; ++i) ASSERT_EQ(send(11'000'000'000), i < 1 ? CommandVerdict::kAccepted : CommandVerdict::kRateLimited);
+  const auto stop = encode(++seq, 3);  // the bucket is empty: a stop is still taken
+  EXPECT_EQ(g.judge(stop.data(), stop.size(), 11'000'000'000).verdict, CommandVerdict::kAccepted);
 }
 
 TEST(CommandGate, RefusesABadPolicy) {
@@ -179,7 +201,7 @@ TEST(CommandListener, JudgesWhatTheBusDeliversIntoTwoRings) {
     put("X_BD_COMMAND", std::vector<std::uint8_t>(17, 0x55));
     put("BD_COMMAND", encode(3, 3));  // another prefix: not subscribed
     put("X_BD_COMMAND", encode(2, 2));
-    put("X_BD_COMMAND", encode(1, 3));  // replayed
+    put("X_BD_COMMAND", encode(1, 2));  // replayed (a resume; a stop would be taken)
     put("X_BD_COMMAND", encode(9, 3));
   }
   CommandListenerOptions o;

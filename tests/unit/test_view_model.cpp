@@ -153,6 +153,16 @@ TEST(LiveViewModel, StripChartsKeepTheirWindowAndDamagedMessagesAreCounted) {
   cut.resize(cut.size() / 2);
   EXPECT_FALSE(v.on_message("BD_STATE", cut.data(), cut.size()));
   EXPECT_DOUBLE_EQ(v.time_s(), 5.0);
+  // LCM 1.3's decoders throw on a negative array size: counted, not a crash
+  auto negative = bytes(state(10.0, 0.0, 0.5));
+  negative[8 + 8 + 8 + 8 + 8 + 1] = 0xff;  // fingerprint, utime, tick, time_s, period_s, num_joints: num_task = -1
+  EXPECT_NO_THROW(EXPECT_FALSE(v.on_message("BD_STATE", negative.data(), negative.size())));
+  auto nan_time = state(std::nan(""), 0.0, 0.5);
+  EXPECT_FALSE(feed(v, "BD_STATE", nan_time));
+  EXPECT_DOUBLE_EQ(v.time_s(), 5.0);
+  auto odd = config(kGivenCentre);
+  odd.options_json = R"({"robot": 5, "task": ["therapy"]})";
+  EXPECT_NO_THROW(feed(v, "BD_CONFIG", odd));
   // a config whose text is not a robot file: no targets, no crash
   LiveViewModel w;
   EXPECT_TRUE(feed(w, "BD_CONFIG", config("task: [unclosed")));

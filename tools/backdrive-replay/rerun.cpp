@@ -19,7 +19,6 @@
 #include "backdrive/robots/load.hpp"
 #include "backdrive/runtime/system.hpp"
 #include "backdrive/runtime/tick.hpp"
-#include "backdrive/telemetry/commands.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -212,17 +211,8 @@ Comparison run_again(const M& model, const Rebuilt& r, telemetry::LogReader& rea
   double first_time_s = 0.0;
   double last_time_s = 0.0;
   double last_period_s = 0.0;
-  lcmt::lcmt_event event;
-  bool operator_stop = false;  // from the loop's BD_EVENT "command": a stop taken, before the tick that saw it
   while (reader.next(ev)) {
-    const MessageType type = message_type(ev.data);
-    if (type == MessageType::kEvent && telemetry::decode_message(ev.data, event) &&
-        event.type == static_cast<std::int16_t>(telemetry::EventType::kCommand) &&
-        event.code == static_cast<std::int32_t>(telemetry::CommandVerdict::kAccepted) &&
-        event.value[0] == static_cast<double>(telemetry::Command::kStop)) {
-      operator_stop = true;
-    }
-    if (type != MessageType::kState) continue;
+    if (message_type(ev.data) != MessageType::kState) continue;
     if (!telemetry::decode_message(ev.data, st)) {
       ++c.undecodable;
       continue;
@@ -256,7 +246,9 @@ Comparison run_again(const M& model, const Rebuilt& r, telemetry::LogReader& rea
     timing.skipped_slots = st.skipped_slots;
     timing.previous_overrun = st.previous_overrun;
     timing.consecutive_overruns = st.consecutive_overruns;
-    timing.operator_stop = operator_stop;
+    // An operator's stop: the supervisor latches kFaultOperatorStop on the very
+    // tick the loop handed it over, and every state from then on carries it.
+    timing.operator_stop = (static_cast<std::uint32_t>(st.fault_bits) & kFaultOperatorStop) != 0U;
     clock.time_s = st.time_s;
     clock.period_s = st.period_s;
     clock.utime = st.utime;

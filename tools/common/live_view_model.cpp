@@ -21,8 +21,7 @@ namespace {
 
 template <class Msg>
 bool decode(const std::uint8_t* data, std::size_t size, Msg& m) {
-  if (data == nullptr || size == 0 || size > 0x7fffffffU) return false;
-  return m.decode(data, 0, static_cast<int>(size)) == static_cast<int>(size);
+  return telemetry::decode_message(data, size, m);  // damage of any kind: false, never a throw
 }
 
 Vector2 xy(const std::vector<double>& v) {
@@ -45,11 +44,13 @@ LiveViewModel::LiveViewModel(std::string channel_prefix, double strip_seconds)
 
 void LiveViewModel::on_config(const std::string& config_text, const std::string& options_json) {
   const auto options = nlohmann::json::parse(options_json, nullptr, false);
-  if (options.is_object()) {
-    robot_ = options.value("robot", std::string());
-    controller_ = options.value("controller", std::string());
-    task_ = options.value("task", std::string());
-  }
+  auto text = [&](const char* key) {
+    if (!options.is_object() || !options.contains(key) || !options[key].is_string()) return std::string();
+    return options[key].get<std::string>();
+  };
+  robot_ = text("robot");
+  controller_ = text("controller");
+  task_ = text("task");
   // The task section through the one reader of robot files (runtime::load_task_config);
   // it needs a file, so the logged text goes to a temporary one.
   char tmpl[] = "/tmp/backdrive-view-XXXXXX";
@@ -105,6 +106,7 @@ bool LiveViewModel::on_message(const std::string& channel, const std::uint8_t* d
   if (base == "BD_STATE") {
     backdrive_lcm::lcmt_robot_state m{};
     if (!decode(data, size, m)) return ++undecodable_, false;
+    if (!std::isfinite(m.time_s)) return ++undecodable_, false;  // a time the charts cannot place
     ++states_;
     time_s_ = m.time_s;
     task_dim_ = m.num_task;
@@ -127,7 +129,9 @@ bool LiveViewModel::on_message(const std::string& channel, const std::uint8_t* d
     s.stiffness = m.stiffness.empty() ? 0.0 : m.stiffness[0];
     s.support_N = norm(m.support_force);
     strip_.push_back(s);
-    while (!strip_.empty() && strip_.front().time_s < m.time_s - strip_seconds_) strip_.pop_front();
+    while (!strip_.empty() && (strip_.front().time_s < m.time_s - strip_seconds_ || strip_.size() > kMaxStrip)) {
+      strip_.pop_front();  // a window of run time, and never more than kMaxStrip samples (a clock that went back)
+    }
     return true;
   }
   if (base == "BD_EVENT") {
@@ -161,6 +165,7 @@ bool LiveViewModel::on_message(const std::string& channel, const std::uint8_t* d
     g.aiming = m.aiming;
     g.reaching = m.reaching;
     games_.push_back(g);
+    if (games_.size() > kMaxGames) games_.erase(games_.begin());
     return true;
   }
   if (base == "BD_LOOP_STATS") {

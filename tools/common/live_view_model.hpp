@@ -17,6 +17,7 @@
 
 #include "backdrive/types.hpp"
 
+#include <cstddef>
 #include <cstdint>
 #include <deque>
 #include <string>
@@ -41,6 +42,8 @@ struct StripSample {
 
 class LiveViewModel {
  public:
+  static constexpr std::size_t kMaxStrip = 60000;  // samples in the strip charts (60 s at 1 kHz)
+  static constexpr std::size_t kMaxGames = 1000;
   explicit LiveViewModel(std::string channel_prefix = "", double strip_seconds = 20.0);
 
   /// One message as it came (its channel with the prefix). Messages that do not

@@ -207,7 +207,8 @@ class ControlLoop {
   /// stop: the safety stage sees TickTiming::operator_stop from that tick on
   /// (the supervisor's safe mode, kFaultOperatorStop); pause: the law's torque
   /// ramps to zero over ramp_down_s and stays there (the safety stage's own
-  /// output, its workspace wall, still acts); resume: it ramps back to the law's.
+  /// output, its workspace wall, still acts); resume: it ramps back to the law's
+  /// over max(ramp_down_s, 1 s) (the task goes on while paused).
   void set_commands(telemetry::CommandRing* accepted, telemetry::CommandRing* rejected) noexcept {
     commands_accepted_ = accepted;
     commands_rejected_ = rejected;
@@ -441,7 +442,10 @@ class ControlLoop {
       if (commands_accepted_ != nullptr || commands_rejected_ != nullptr) take_commands(clock);
       timing.operator_stop = operator_stop_;
       if (paused_ || pause_scale_ < 1.0) {
-        const double step = 1.0 / static_cast<double>(std::max<std::int64_t>(1, ramp_slots));
+        // Down over ramp_down_s; back up over at least 1 s, since the task went
+        // on while paused and the reference may be a move away from the hand.
+        const std::int64_t up_slots = std::max<std::int64_t>(ramp_slots, std::llround(options_.rate_hz));
+        const double step = 1.0 / static_cast<double>(std::max<std::int64_t>(1, paused_ ? ramp_slots : up_slots));
         pause_scale_ = std::clamp(pause_scale_ + (paused_ ? -step : step), 0.0, 1.0);
         clock.torque_scale = std::min(clock.torque_scale, pause_scale_);
       }

@@ -8,8 +8,11 @@
 //
 // LCM has no authentication, so every message is judged before it reaches the
 // loop (CommandGate): at most kMaxCommandBytes, a whole lcmt_command, a
-// command in 1..3, the session's token (compared in constant time), a sequence
-// above the last accepted one (no replay), and a token-bucket rate limit.
+// command in 1..3, the session's token (compared in constant time), and for
+// pause and resume a sequence above the last accepted one (no replay) and a
+// token-bucket rate limit. A stop with the token is always taken: it can only
+// bring the robot to rest, so a repeat does no harm, and neither a used-up
+// bucket nor a sequence pushed up by another sender may hold it back.
 // Every verdict goes to the loop through one of two lock-free rings and the
 // loop logs each one as a BD_EVENT "command": accepted commands through a ring
 // of their own that only the token's holder can fill (and only at the rate
@@ -45,8 +48,8 @@ enum class CommandVerdict : std::int8_t {
   kMalformed = 2,    // not a whole lcmt_command
   kOutOfRange = 3,   // command outside 1..3, an issuer longer than kMaxIssuerChars
   kBadToken = 4,     // not this session's token
-  kReplayed = 5,     // sequence not above the last accepted one
-  kRateLimited = 6,  // faster than the rate limit
+  kReplayed = 5,     // pause or resume: sequence not above the last accepted one
+  kRateLimited = 6,  // pause or resume: faster than the rate limit
 };
 const char* to_string(CommandVerdict v) noexcept;
 

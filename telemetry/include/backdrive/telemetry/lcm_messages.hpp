@@ -31,10 +31,21 @@ namespace backdrive::telemetry {
 
 /// Decode one message from `data` (a log event's or a bus message's bytes).
 /// false when the bytes are not a whole `Msg` (wrong type, truncated, damaged).
+/// LCM 1.3's decoders throw on some damage (a string length of 0 or below, a
+/// negative array size: std::length_error or std::bad_alloc from the
+/// container): that is false too.
 template <class Msg>
-bool decode_message(const std::vector<std::uint8_t>& data, Msg& out) {
-  if (data.empty() || data.size() > 0x7fffffffU) return false;
-  return out.decode(data.data(), 0, static_cast<int>(data.size())) == static_cast<int>(data.size());
+bool decode_message(const std::uint8_t* data, std::size_t size, Msg& out) noexcept {
+  if (data == nullptr || size == 0 || size > 0x7fffffffU) return false;
+  try {
+    return out.decode(data, 0, static_cast<int>(size)) == static_cast<int>(size);
+  } catch (...) {
+    return false;
+  }
+}
+template <class Msg>
+bool decode_message(const std::vector<std::uint8_t>& data, Msg& out) noexcept {
+  return decode_message(data.data(), data.size(), out);
 }
 
 }  // namespace backdrive::telemetry
