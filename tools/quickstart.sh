@@ -19,7 +19,7 @@ PACKAGES=(
   libcli11-dev nlohmann-json3-dev
   rt-tests liborocos-kdl-dev gnuplot-nox
   qemu-system-x86 busybox-static cpio can-utils iproute2
-  libimgui-dev libstb-dev libglfw3-dev libgl-dev xvfb xauth libgl1-mesa-dri
+  libimgui-dev libstb-dev libglfw3-dev libgl-dev xvfb xauth libgl1-mesa-dri xdotool
 )
 
 say() { printf '[quickstart] %s\n' "$*"; }

@@ -2,6 +2,7 @@
 // subscription that feeds the loop (backdrive/telemetry/commands.hpp).
 #include "backdrive/telemetry/commands.hpp"
 
+#include "backdrive/config/error.hpp"
 #include "backdrive/telemetry/lcm_messages.hpp"
 
 
@@ -15,6 +16,8 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
 
@@ -108,6 +111,79 @@ std::string make_command_token() {
     t.push_back(kHex[b & 0x0fU]);
   }
   return t;
+}
+
+std::string read_command_token_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError(path, "token", std::string("cannot read the token file: ") + std::strerror(errno));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  std::string t = ss.str();
+  const auto space = [](char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; };
+  while (!t.empty() && space(t.back())) t.pop_back();
+  std::size_t lead = 0;
+  while (lead < t.size() && space(t[lead])) ++lead;
+  t.erase(0, lead);
+  if (!is_token(t)) {
+    throw ConfigError(path, "token", "expected " + std::to_string(kCommandTokenChars) + " lowercase hexadecimal digits");
+  }
+  return t;
+}
+
+std::vector<std::uint8_t> encode_command(Command command, std::int64_t sequence, const std::string& token,
+                                         const std::string& issuer, std::int64_t utime_us) {
+  if (!is_token(token)) {
+    throw std::invalid_argument("command token: expected " + std::to_string(kCommandTokenChars) +
+                                " lowercase hexadecimal digits");
+  }
+  if (issuer.empty() || issuer.size() > kMaxIssuerChars) {
+    throw std::invalid_argument("command issuer: expected 1 to " + std::to_string(kMaxIssuerChars) + " characters");
+  }
+  if (command != Command::kPause && command != Command::kResume && command != Command::kStop) {
+    throw std::invalid_argument("command: expected pause, resume or stop");
+  }
+  backdrive_lcm::lcmt_command m{};
+  m.utime = utime_us;
+  m.sequence = sequence;
+  m.token = token;
+  m.command = static_cast<std::int8_t>(command);
+  m.issuer = issuer;
+  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(m.getEncodedSize()));
+  m.encode(bytes.data(), 0, static_cast<int>(bytes.size()));
+  return bytes;
+}
+
+namespace {
+std::int64_t wall_clock_us() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000 + ts.tv_nsec / 1000;
+}
+}  // namespace
+
+CommandSender::CommandSender(CommandSenderOptions options) : options_(std::move(options)), sequence_(wall_clock_us()) {
+  (void)encode_command(Command::kStop, 1, options_.token, options_.issuer, 0);  // the token and issuer checks
+  lcm_t* lcm = lcm_create(options_.lcm_url ? options_.lcm_url->c_str() : nullptr);
+  if (lcm == nullptr) {
+    throw std::runtime_error("cannot create LCM on URL '" +
+                             (options_.lcm_url ? *options_.lcm_url : std::string("(LCM default)")) +
+                             "' to send commands");
+  }
+  lcm_ = lcm;
+}
+
+CommandSender::~CommandSender() {
+  if (lcm_ != nullptr) lcm_destroy(static_cast<lcm_t*>(lcm_));
+}
+
+bool CommandSender::send(Command command) {
+  const std::int64_t next = std::max(sequence_ + 1, wall_clock_us());
+  const auto bytes = encode_command(command, next, options_.token, options_.issuer, wall_clock_us());
+  if (lcm_publish(static_cast<lcm_t*>(lcm_), channel().c_str(), bytes.data(), static_cast<unsigned int>(bytes.size())) != 0) {
+    return false;
+  }
+  sequence_ = next;
+  return true;
 }
 
 CommandGate::CommandGate(CommandPolicy policy) : policy_(std::move(policy)), tokens_(policy_.burst) {

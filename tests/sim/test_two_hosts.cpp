@@ -232,5 +232,54 @@ TEST(TwoHosts, TheViewAndTheLoggerInAnotherNamespaceSeeTheRunAndLogAllOfIt) {
             << stats["telemetry_dropped"] << "\n";
 }
 
+// The therapist's buttons, clicked (xdotool, under Xvfb) on a view in the far
+// namespace: Pause, Resume, then Stop; the controller takes each (its log's
+// command events, issuer backdrive-view) and the stop is its safe mode
+// (operator_stop, exit status 6).
+TEST(TwoHosts, TheTherapistsButtonsPauseResumeAndStopTheRunFromAnotherHost) {
+  if (geteuid() != 0) GTEST_SKIP() << "network namespaces need root (CAP_SYS_ADMIN, CAP_NET_ADMIN); CI runs as root";
+  const TwoHosts hosts;
+  ASSERT_TRUE(hosts.ok()) << "could not make the two namespaces: " << hosts.error();
+  ScratchDir dir("two_hosts_buttons");
+  const fs::path token = dir.path / "token", own_log = dir.path / "controller.lcmlog";
+  std::ofstream(token) << "0123456789abcdef0123456789abcdef\n";
+  const std::string url =
+      "udpm://239.255.76.67:" + std::to_string(20000 + (getpid() + 1) % 20000) + "?ttl=1&recv_buf_size=4194304";
+
+  // The panel's row (backdrive-view draw_commands): Pause at x 8-108, Resume
+  // 116-216, Stop from 224, y 26-62, in the panel that starts at 58 % of the
+  // 1280-pixel window.
+  const int panel_x = static_cast<int>(0.58 * 1280.0);
+  const std::string click = "click() { xdotool mousemove --window \"$W\" $1 44; sleep 0.3; xdotool mousedown 1; "
+                            "sleep 0.2; xdotool mouseup 1; sleep 1.5; }; ";
+  const std::string script =
+      "\"$@\" & V=$!; W=$(xdotool search --sync --name '^backdrive-view$' | head -n 1); sleep 3; " + click +
+      "click " + std::to_string(panel_x + 58) + "; click " + std::to_string(panel_x + 166) + "; click " +
+      std::to_string(panel_x + 400) + "; sleep 2; kill $V; wait $V; exit 0";
+  BackgroundProcess view(hosts.in(1, {BACKDRIVE_XVFB_RUN, "-a", "-s", "-screen 0 1280x720x24", "/bin/sh", "-c", script,
+                                      "sh", view_program(), "--lcm-url", url, "--max-fps", "10", "--command-token-file", token.string()}));
+  const auto run = run_process(hosts.in(0, {backdrive_run(), "--config", source_path("robots/manus_000.yaml"),
+                                            "--duration", "40", "--lcm-url", url, "--accept-commands",
+                                            "--command-token-file", token.string(), "--log", own_log.string(), "--json"}));
+  const auto v = view.finish(SIGTERM, 5.0, 15.0);
+  ASSERT_EQ(run.status, 6) << "safe mode, from the stop: " << run.err << run.last_line() << "\nview: " << v.out << v.err;
+  const auto j = nlohmann::json::parse(run.last_line());
+  bool operator_stop = false;
+  for (const auto& n : j["fault_names"]) operator_stop = operator_stop || n == "operator_stop";
+  EXPECT_TRUE(operator_stop) << j["fault_names"];
+  // (a stop is repeated until the view sees safe mode: one or more stops)
+  EXPECT_GE(j["commands"]["taken"].get<int>(), 3) << j["commands"].dump() << "\nview: " << v.out << v.err;
+  std::vector<std::string> taken;
+  for (const auto& e : read_log(own_log).events) {
+    if (e.type == 9) taken.push_back(e.text);
+  }
+  ASSERT_GE(taken.size(), 3U) << "command events in the log";
+  EXPECT_EQ(taken[0].rfind("pause taken", 0), 0U) << taken[0];
+  EXPECT_EQ(taken[1].rfind("resume taken", 0), 0U) << taken[1];
+  for (std::size_t i = 2; i < taken.size(); ++i) EXPECT_EQ(taken[i].rfind("stop taken", 0), 0U) << taken[i];
+  for (const auto& t : taken) EXPECT_NE(t.find("from backdrive-view"), std::string::npos) << t;
+  EXPECT_NE(v.out.find("sent stop"), std::string::npos) << v.out << v.err;
+}
+
 }  // namespace
 }  // namespace backdrive::test

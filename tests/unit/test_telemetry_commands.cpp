@@ -3,6 +3,8 @@
 // a log of messages played as if they came from the bus).
 #include "backdrive/telemetry/commands.hpp"
 
+#include "backdrive/config/error.hpp"
+
 #include "lcm_log.hpp"
 
 #include <gtest/gtest.h>
@@ -12,6 +14,7 @@
 #include <cmath>
 #include <limits>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -181,6 +184,60 @@ TEST(CommandToken, IsRandomHexOfTheRightLength) {
 // The listener on LCM's file:// provider: a log of BD_COMMAND messages (and one
 // on another channel) is delivered as from a bus; the accepted go to one ring,
 // the refused to the other, in order.
+TEST(CommandEncoding, WhatASenderEncodesTheGateTakesAndBadFieldsAreRefusedBeforeSending) {
+  CommandGate gate(policy());
+  const auto b = encode_command(Command::kStop, 7, kToken, "backdrive-view", 123);
+  const auto r = gate.judge(b.data(), b.size(), 0);
+  EXPECT_EQ(r.verdict, CommandVerdict::kAccepted);
+  EXPECT_EQ(r.command, Command::kStop);
+  EXPECT_EQ(r.sequence, 7);
+  EXPECT_STREQ(r.issuer, "backdrive-view");
+  EXPECT_LE(b.size(), kMaxCommandBytes);
+  EXPECT_THROW((void)encode_command(Command::kStop, 1, "not-a-token", "x", 0), std::invalid_argument);
+  EXPECT_THROW((void)encode_command(Command::kStop, 1, kToken, "", 0), std::invalid_argument);
+  EXPECT_THROW((void)encode_command(Command::kStop, 1, kToken, std::string(kMaxIssuerChars + 1, 'x'), 0),
+               std::invalid_argument);
+  EXPECT_THROW((void)encode_command(Command::kNone, 1, kToken, "x", 0), std::invalid_argument);
+  CommandSenderOptions so;
+  so.lcm_url = "memq://";
+  so.token = "0123";
+  EXPECT_THROW(CommandSender{so}, std::invalid_argument);
+}
+
+TEST(CommandEncoding, ASendersSequencesRiseFromTheWallClock) {
+  CommandSenderOptions so;
+  so.lcm_url = "memq://";
+  so.token = kToken;
+  CommandSender a(so);
+  const std::int64_t before = a.last_sequence();
+  EXPECT_GT(before, 1'600'000'000'000'000);  // microseconds since 1970, after 2020
+  ASSERT_TRUE(a.send(Command::kPause));
+  ASSERT_TRUE(a.send(Command::kResume));
+  EXPECT_GT(a.last_sequence(), before);
+  CommandSender b(so);  // a view started again: still above what the first one sent
+  ASSERT_TRUE(b.send(Command::kPause));
+  EXPECT_GT(b.last_sequence(), a.last_sequence() - 1);
+  EXPECT_EQ(a.channel(), "BD_COMMAND");
+}
+
+TEST(CommandEncoding, TheTokenFileIsReadTrimmedAndCheckedNamingTheFile) {
+  const auto dir = std::filesystem::temp_directory_path() / ("bd_token_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  const auto good = dir / "good", bad = dir / "bad";
+  { std::ofstream(good) << "  " << kToken << "\r\n"; }
+  { std::ofstream(bad) << kToken.substr(0, 31) << "X\n"; }
+  EXPECT_EQ(read_command_token_file(good.string()), kToken);
+  for (const auto& f : {bad, dir / "absent"}) {
+    try {
+      (void)read_command_token_file(f.string());
+      ADD_FAILURE() << f;
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(f.string() + ": token"), std::string::npos) << e.what();
+    }
+  }
+  std::filesystem::remove_all(dir);
+}
+
 TEST(CommandListener, JudgesWhatTheBusDeliversIntoTwoRings) {
   const auto path = std::filesystem::temp_directory_path() / ("bd_commands_" + std::to_string(getpid()) + ".lcm");
   {

@@ -282,17 +282,9 @@ int run_on(const M& model, Setup& s, const CliOptions& cli, DeviceT& device_ref,
     telemetry::CommandListenerOptions co;
     co.lcm_url = cli.command_url ? cli.command_url : tel.lcm_url;
     co.channel_prefix = tel.channel_prefix;
-    co.policy.token = telemetry::make_command_token();
-    if (!cli.command_token_file.empty()) {
-      std::string t = tools::read_text_file(cli.command_token_file);
-      while (!t.empty() && (t.back() == '\n' || t.back() == '\r' || t.back() == ' ')) t.pop_back();
-      co.policy.token = t;
-    }
-    try {
-      commands = std::make_unique<telemetry::CommandListener>(co);
-    } catch (const std::invalid_argument& e) {  // only the token file's token can be bad
-      throw ConfigError(cli.command_token_file, "token", e.what());
-    }
+    co.policy.token = cli.command_token_file.empty() ? telemetry::make_command_token()
+                                                     : telemetry::read_command_token_file(cli.command_token_file);
+    commands = std::make_unique<telemetry::CommandListener>(co);
     loop.set_commands(&commands->accepted(), &commands->rejected());
     std::printf("backdrive-run: taking pause, resume and stop on %s (%s); session token %s\n",
                 commands->channel().c_str(), co.lcm_url ? co.lcm_url->c_str() : "LCM default", commands->token().c_str());

@@ -3,6 +3,7 @@
 //
 //   backdrive-view [--lcm-url URL] [--channel-prefix P] [--patient FILE]
 //                  [--screenshot FILE.png --after S] [--timeout S]
+//                  [--command-token-file FILE [--command-url URL] [--issuer NAME]]
 //
 // Another process than the control loop: it only subscribes, so however slow
 // it draws, the loop does not wait for it. The patient screen shows the clock
@@ -11,6 +12,10 @@
 // four score bars of 000 section III; the therapist's panel the live strip
 // charts, t_m and k over the games, the loop's timing, the faults and the
 // safety state, and with --patient the progress across sessions.
+//
+// With the run's session token (--command-token-file) the panel's Pause,
+// Resume and Stop buttons send lcmt_command on PREFIX+BD_COMMAND; backdrive-run
+// takes them only with --accept-commands, and a stop is its safe mode.
 //
 // --screenshot renders into a PNG and exits: at the first BD_STATE whose run
 // time reaches --after S (or when the input ends, as a file:// provider's
@@ -22,6 +27,7 @@
 
 #include "backdrive/faults.hpp"
 #include "backdrive/runtime/patient_record.hpp"
+#include "backdrive/telemetry/commands.hpp"
 
 #include <CLI/CLI.hpp>
 #include <lcm/lcm.h>
@@ -47,11 +53,14 @@
 #include <stb/stb_image_write.h>
 #pragma GCC diagnostic pop
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace {
@@ -159,6 +168,64 @@ float top_of(const std::vector<float>& v, float at_least) {
 }
 
 /// The therapist's panel.
+/// The therapist's pause, resume and stop, sent on PREFIX+BD_COMMAND when
+/// the view was given the run's session token (--command-token-file).
+struct CommandButtons {
+  std::unique_ptr<backdrive::telemetry::CommandSender> sender;  // null: commands off
+  std::string status = "commands off (backdrive-view --command-token-file FILE)";
+  // A stop is sent again every 200 ms until the run's state shows safe mode
+  // (a datagram can be lost before the run's gate), for at most 5 s.
+  int stop_repeats_left = 0;
+  std::chrono::steady_clock::time_point last_stop{};
+};
+
+/// One row at a fixed place, the top of the panel (tests click it there, docs/view.md):
+/// Pause at x 8-108, Resume at 116-216, Stop from 224 to the panel's right edge, y 26-62.
+void draw_commands(CommandButtons& c, const LiveViewModel& m) {
+  using backdrive::telemetry::Command;
+  ImGui::SetCursorPos(ImVec2(8.0F, 26.0F));
+  const bool on = c.sender != nullptr;
+  if (!on) ImGui::BeginDisabled();
+  Command pressed = Command::kNone;
+  if (ImGui::Button("Pause", ImVec2(100.0F, 36.0F))) pressed = Command::kPause;
+  ImGui::SameLine(116.0F);
+  if (ImGui::Button("Resume", ImVec2(100.0F, 36.0F))) pressed = Command::kResume;
+  ImGui::SameLine(224.0F);
+  ImGui::PushStyleColor(ImGuiCol_Button, IM_COL32(0xb0, 0x20, 0x20, 255));
+  ImGui::PushStyleColor(ImGuiCol_ButtonHovered, IM_COL32(0xd0, 0x30, 0x30, 255));
+  ImGui::PushStyleColor(ImGuiCol_ButtonActive, IM_COL32(0xf0, 0x40, 0x40, 255));
+  if (ImGui::Button("STOP: safe mode", ImVec2(-1.0F, 36.0F))) pressed = Command::kStop;
+  ImGui::PopStyleColor(3);
+  if (!on) ImGui::EndDisabled();
+  const auto now = std::chrono::steady_clock::now();
+  if (c.stop_repeats_left > 0 && m.safe_mode()) {
+    c.stop_repeats_left = 0;
+    c.status = "stop taken: the run is in safe mode";
+  } else if (c.stop_repeats_left > 0 && on && now - c.last_stop >= std::chrono::milliseconds(200)) {
+    --c.stop_repeats_left;
+    c.last_stop = now;
+    (void)c.sender->send(Command::kStop);
+  }
+  if (pressed == Command::kStop) {
+    c.stop_repeats_left = 25;
+    c.last_stop = now;
+  }
+  if (pressed != Command::kNone && on) {
+    char line[160];
+    if (c.sender->send(pressed)) {
+      std::snprintf(line, sizeof line, "sent %s (sequence %lld) at run time %.1f s", backdrive::telemetry::to_string(pressed),
+                    static_cast<long long>(c.sender->last_sequence()), m.time_s());
+    } else {
+      std::snprintf(line, sizeof line, "NOT SENT: %s (LCM refused to publish)", backdrive::telemetry::to_string(pressed));
+    }
+    c.status = line;
+    std::printf("backdrive-view: %s\n", line);
+    std::fflush(stdout);
+  }
+  ImGui::TextUnformatted(c.status.c_str());
+  ImGui::Separator();
+}
+
 void draw_panel(const LiveViewModel& m, const std::optional<backdrive::runtime::PatientRecord>& record) {
   ImGui::Text("%s  controller %s  task %s", m.robot().c_str(), m.controller().c_str(), m.task().c_str());
   ImGui::Text("t = %.1f s   %s", m.time_s(), m.safe_mode() ? "SAFE MODE" : (m.phase() == 1 ? "ramping down" : "running"));
@@ -227,6 +294,10 @@ int main(int argc, char** argv) {
   double after_s = 0.0;
   double timeout_s = 60.0;
   int width = 1280, height = 720;
+  std::string token_file;
+  std::optional<std::string> command_url;
+  std::string issuer = "backdrive-view";
+  double max_fps = 60.0;
   app.add_option("--lcm-url", url, "LCM provider URL (default: LCM's own; a log: 'file://LOG?speed=0')");
   app.add_option("--channel-prefix", prefix, "the run's --channel-prefix");
   app.add_option("--patient", patient, "the patient record (JSON) for the progress across sessions");
@@ -235,6 +306,13 @@ int main(int argc, char** argv) {
   app.add_option("--timeout", timeout_s, "--screenshot: give up after S seconds of wall time without it (exit 1)")
       ->check(CLI::PositiveNumber);
   app.add_option("--size", width, "window width in pixels (height: 9/16 of it)")->check(CLI::Range(640, 3840));
+  app.add_option("--max-fps", max_fps, "live: at most this many frames a second (the display's vsync may hold it lower)")
+      ->check(CLI::Range(1.0, 240.0));
+  app.add_option("--command-token-file", token_file,
+                 "the run's session token (backdrive-run --accept-commands printed it): enables the panel's Pause, "
+                 "Resume and Stop, sent on PREFIX+BD_COMMAND (off without it)");
+  app.add_option("--command-url", command_url, "--command-token-file: the LCM URL to send on (default: --lcm-url)");
+  app.add_option("--issuer", issuer, "--command-token-file: the name the run logs with each command (1 to 32 characters)");
   CLI11_PARSE(app, argc, argv);
   height = width * 9 / 16;
 
@@ -246,6 +324,24 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "backdrive-view: error: %s\n", e.what());
       return 2;
     }
+  }
+  CommandButtons buttons;
+  if (!token_file.empty()) {
+    try {
+      backdrive::telemetry::CommandSenderOptions so;
+      so.lcm_url = command_url ? command_url : url;
+      so.channel_prefix = prefix;
+      so.token = backdrive::telemetry::read_command_token_file(token_file);
+      so.issuer = issuer;
+      buttons.sender = std::make_unique<backdrive::telemetry::CommandSender>(so);
+      buttons.status = "commands on " + buttons.sender->channel();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "backdrive-view: error: %s\n", e.what());
+      return 2;
+    }
+  } else if (command_url) {
+    std::fprintf(stderr, "backdrive-view: error: --command-url needs --command-token-file\n");
+    return 2;
   }
   lcm_t* lcm = lcm_create(url ? url->c_str() : nullptr);
   if (lcm == nullptr) {
@@ -284,16 +380,27 @@ int main(int argc, char** argv) {
   const auto t0 = std::chrono::steady_clock::now();
   bool input_ended = false;
   int frames_after = -1;  // screenshot: frames drawn since the input stopped
+  const auto frame_period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(1.0 / max_fps));
+  auto next_frame = t0;
   int status = 0;
   while (glfwWindowShouldClose(window) == GLFW_FALSE) {
     glfwPollEvents();
-    // Messages: everything waiting, for at most 10 ms a frame (a screenshot: until its time).
-    const auto budget = std::chrono::steady_clock::now() + std::chrono::milliseconds(screenshot.empty() ? 10 : 200);
-    while (!input.reached && !input_ended && std::chrono::steady_clock::now() < budget) {
-      const int r = lcm_handle_timeout(lcm, screenshot.empty() ? 0 : 5);
+    // Messages until the next frame is due: live, at most --max-fps frames a
+    // second (without a display's vsync, Xvfb's for one, the loop would spin);
+    // a screenshot takes messages for 200 ms a frame until its time.
+    const auto frame_start = std::chrono::steady_clock::now();
+    const auto budget = screenshot.empty() ? next_frame : frame_start + std::chrono::milliseconds(200);
+    while (!input.reached && !input_ended) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(budget - std::chrono::steady_clock::now());
+      if (left.count() <= 0) break;
+      const int r = lcm_handle_timeout(lcm, static_cast<int>(std::min<long long>(left.count(), screenshot.empty() ? 1000 : 5)));
       if (r < 0) input_ended = true;  // a file:// provider at its end
-      if (r == 0 && screenshot.empty()) break;
+      // (a provider without a file descriptor, memq://, returns at once: wait the millisecond here)
+      if (r == 0) std::this_thread::sleep_until(std::min(budget, std::chrono::steady_clock::now() + std::chrono::milliseconds(1)));
     }
+    if (input_ended && screenshot.empty()) std::this_thread::sleep_until(budget);
+    next_frame = std::max(budget, frame_start) + frame_period;
     int fb_w = 0, fb_h = 0;
     glfwGetFramebufferSize(window, &fb_w, &fb_h);
     ImGui_ImplOpenGL3_NewFrame();
@@ -308,6 +415,7 @@ int main(int argc, char** argv) {
     ImGui::SetNextWindowPos(ImVec2(split, 0));
     ImGui::SetNextWindowSize(ImVec2(static_cast<float>(fb_w) - split, static_cast<float>(fb_h)));
     ImGui::Begin("therapist", nullptr, ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse);
+    draw_commands(buttons, model);
     draw_panel(model, record);
     ImGui::End();
     ImGui::Render();

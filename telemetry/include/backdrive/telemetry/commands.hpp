@@ -31,6 +31,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace backdrive::telemetry {
 
@@ -73,6 +74,49 @@ struct CommandPolicy {
 /// 128 random bits from the kernel (getrandom), as kCommandTokenChars lowercase
 /// hex digits. Throws std::runtime_error when the kernel gives none.
 std::string make_command_token();
+
+/// The session token kept in `path` (its text, surrounding white space left
+/// out): what backdrive-run --command-token-file and backdrive-view
+/// --command-token-file read. Throws ConfigError(path, "token", ...) when the
+/// file cannot be read or does not hold kCommandTokenChars lowercase hex digits.
+std::string read_command_token_file(const std::string& path);
+
+/// One lcmt_command, encoded: what a panel or a script publishes on
+/// PREFIX+BD_COMMAND. Throws std::invalid_argument for a token that is not
+/// kCommandTokenChars hex digits, an issuer that is empty or longer than
+/// kMaxIssuerChars, or a command outside pause, resume, stop.
+std::vector<std::uint8_t> encode_command(Command command, std::int64_t sequence, const std::string& token,
+                                         const std::string& issuer, std::int64_t utime_us);
+
+struct CommandSenderOptions {
+  std::optional<std::string> lcm_url;  // std::nullopt: LCM's default
+  std::string channel_prefix;
+  std::string token;                   // the session token backdrive-run printed
+  std::string issuer = "operator";     // for the run's log
+};
+
+/// Publishes commands on PREFIX+BD_COMMAND with rising sequences: the first is
+/// the wall clock in microseconds when the sender was made, so a sender started
+/// again (the view restarted) is still above what the run took before.
+class CommandSender {
+ public:
+  /// Throws std::invalid_argument for a bad token or issuer, std::runtime_error
+  /// naming the URL when LCM cannot be created on it.
+  explicit CommandSender(CommandSenderOptions options);
+  ~CommandSender();
+  CommandSender(const CommandSender&) = delete;
+  CommandSender& operator=(const CommandSender&) = delete;
+
+  /// Encode and publish; false when LCM did not take it (the message is not sent).
+  bool send(Command command);
+  std::int64_t last_sequence() const noexcept { return sequence_; }
+  std::string channel() const { return options_.channel_prefix + "BD_COMMAND"; }
+
+ private:
+  CommandSenderOptions options_;
+  std::int64_t sequence_;
+  void* lcm_ = nullptr;  // lcm_t, kept out of this header
+};
 
 /// Judges messages: the checks in the order above. Not thread-safe (one
 /// listener thread calls it). `now_ns` is CLOCK_MONOTONIC.
