@@ -27,6 +27,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <memory>
 #include <cctype>
@@ -487,6 +488,57 @@ TEST(FaultsLoop, IkFailed) {
 // Every bit of the table has its test in this suite: a test named after the
 // fault (FaultsLoop.ForceSaturated for force_saturated, ...; exact, so that
 // one test cannot stand in for another's bit).
+// docs/safety.md's fault table is what a device maker takes into a risk
+// analysis: every bit of kFaultTable has its row there ("| bit | `name` | ...",
+// six cells: raised when, ticks, action, test), and the row's test cell names
+// this suite's test of that fault.
+TEST(FaultsLoop, EveryBitOfTheTableHasItsRowInTheSafetyDoc) {
+  std::ifstream in(std::string(BACKDRIVE_SOURCE_DIR) + "/docs/safety.md");
+  ASSERT_TRUE(in) << "docs/safety.md";
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  for (std::size_t i = 0; i < kFaultTable.size(); ++i) {
+    const auto& f = kFaultTable[i];
+    int bit = 0;
+    while ((f.bit >> bit) != 1U) ++bit;
+    const std::string head = "| " + std::to_string(bit) + " | `" + f.name + "` |";
+    const std::string* row = nullptr;
+    for (const auto& l : lines) {
+      if (l.rfind(head, 0) == 0) row = &l;
+    }
+    ASSERT_NE(row, nullptr) << "docs/safety.md has no row '" << head << " ...' for fault '" << f.name << "'";
+    std::vector<std::string> cells;  // split on '|' not escaped as '\|'
+    std::string cell;
+    for (std::size_t k = 1; k < row->size(); ++k) {
+      const char c = (*row)[k];
+      if (c == '|' && (*row)[k - 1] != '\\') {
+        cells.push_back(cell);
+        cell.clear();
+      } else {
+        cell.push_back(c);
+      }
+    }
+    ASSERT_EQ(cells.size(), 6U) << "row of '" << f.name << "': bit, name, raised when, ticks, action, test";
+    for (std::size_t c = 2; c < 6; ++c) {
+      EXPECT_NE(cells[c].find_first_not_of(' '), std::string::npos) << "an empty cell in the row of '" << f.name << "'";
+    }
+    // The test cell starts with the suite's test for the bit, e.g. `StaleData`.
+    std::string camel;
+    bool up = true;
+    for (const char* c = f.name; *c != '\0'; ++c) {
+      if (*c == '_') {
+        up = true;
+        continue;
+      }
+      camel.push_back(up ? static_cast<char>(std::toupper(static_cast<unsigned char>(*c))) : *c);
+      up = false;
+    }
+    if (camel == "Nan") camel = "NaN";
+    EXPECT_NE(cells[5].find("`" + camel + "`"), std::string::npos)
+        << "the test cell of '" << f.name << "' does not name FaultsLoop." << camel << ": " << cells[5];
+  }
+}
+
 TEST(FaultsLoop, EveryBitOfTheTableHasItsTest) {
   auto squash = [](std::string v) {
     std::string out;
