@@ -13,7 +13,8 @@ if(BACKDRIVE_LCM_FILES)
   add_custom_command(OUTPUT ${_headers}
     COMMAND ${CMAKE_COMMAND} -E make_directory ${_cpp_out}
     COMMAND ${LCM_GEN} --cpp --cpp-hpath ${_cpp_out} ${BACKDRIVE_LCM_FILES}
-    DEPENDS ${BACKDRIVE_LCM_FILES}
+    COMMAND ${CMAKE_COMMAND} -DDIR=${_cpp_out} -P ${PROJECT_SOURCE_DIR}/cmake/lcm_gen_harden.cmake
+    DEPENDS ${BACKDRIVE_LCM_FILES} ${PROJECT_SOURCE_DIR}/cmake/lcm_gen_harden.cmake
     COMMENT "lcm-gen --cpp: backdrive message types")
 endif()
 add_custom_target(backdrive_lcmtypes ALL DEPENDS ${_headers})

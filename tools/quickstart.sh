@@ -20,6 +20,7 @@ PACKAGES=(
   rt-tests liborocos-kdl-dev gnuplot-nox
   qemu-system-x86 busybox-static cpio can-utils iproute2
   libimgui-dev libstb-dev libglfw3-dev libgl-dev xvfb xauth libgl1-mesa-dri xdotool
+  clang libclang-rt-14-dev
 )
 
 say() { printf '[quickstart] %s\n' "$*"; }

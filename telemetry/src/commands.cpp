@@ -69,28 +69,6 @@ std::int64_t monotonic_now_ns() {
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
-/// LCM 1.3's generated decoder takes a string's length field on trust: one of
-/// 0 or below makes it compute `length - 1` (signed overflow at INT32_MIN, a
-/// huge std::string::assign otherwise). On the bus that field comes from
-/// anyone, so lcmt_command's layout (fingerprint, utime, sequence, token,
-/// command, issuer) is walked first and each string must fit: 1 <= length <=
-/// the bytes left.
-bool string_lengths_fit(const std::uint8_t* p, std::size_t size) {
-  std::size_t at = 8 + 8 + 8;  // fingerprint, utime, sequence
-  auto string_fits = [&]() {
-    if (p == nullptr || size < at + 4) return false;
-    const std::uint32_t u = (std::uint32_t{p[at]} << 24U) | (std::uint32_t{p[at + 1]} << 16U) |
-                            (std::uint32_t{p[at + 2]} << 8U) | std::uint32_t{p[at + 3]};
-    at += 4;
-    if (u == 0 || u > 0x7fffffffU || u > size - at) return false;
-    at += u;
-    return true;
-  };
-  if (!string_fits()) return false;  // token
-  at += 1;                           // command
-  return string_fits();              // issuer
-}
-
 }  // namespace
 
 std::string make_command_token() {
@@ -207,8 +185,8 @@ CommandRecord CommandGate::judge(const void* data, std::size_t size, std::int64_
     return r;
   }
   backdrive_lcm::lcmt_command msg;
-  if (!string_lengths_fit(static_cast<const std::uint8_t*>(data), size) ||
-      !decode_message(static_cast<const std::uint8_t*>(data), size, msg)) {
+  // (a string length outside 1..bytes left fails the decode: cmake/lcm_gen_harden.cmake)
+  if (!decode_message(static_cast<const std::uint8_t*>(data), size, msg)) {
     r.verdict = CommandVerdict::kMalformed;
     return r;
   }

@@ -11,6 +11,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -157,6 +158,47 @@ TEST(LogReader, RefusesWhatIsNotALogWithTheFileName) {
   EXPECT_THROW(LogReader{fs::temp_directory_path()}, LogError);
   fs::remove(text);
   fs::remove(empty);
+}
+
+// cmake/lcm_gen_harden.cmake: the generated decoders refuse a string length
+// outside 1..bytes left and an array count outside 0..bytes left, the two
+// fields LCM 1.3 takes on trust (INT32_MIN: a signed overflow in `length - 1`).
+TEST(LcmDecoders, RefuseStringLengthsAndArrayCountsTheBytesCannotHold) {
+  backdrive_lcm::lcmt_event ev{};
+  ev.type = 5;
+  ev.text = "fault";
+  std::vector<std::uint8_t> b(static_cast<std::size_t>(ev.getEncodedSize()));
+  ASSERT_GT(ev.encode(b.data(), 0, static_cast<int>(b.size())), 0);
+  backdrive_lcm::lcmt_event back{};
+  ASSERT_TRUE(decode_message(b, back));
+  EXPECT_EQ(back.text, "fault");
+  // The text's length field: the 4 bytes before "fault\0".
+  const auto at = static_cast<std::size_t>(std::search(b.begin(), b.end(), ev.text.begin(), ev.text.end()) - b.begin()) - 4;
+  for (std::uint32_t len : {0x80000000U, 0xFFFFFFFFU, 0U, 0x7FFFFFFFU}) {
+    auto bad = b;
+    bad[at] = static_cast<std::uint8_t>(len >> 24U);
+    bad[at + 1] = static_cast<std::uint8_t>(len >> 16U);
+    bad[at + 2] = static_cast<std::uint8_t>(len >> 8U);
+    bad[at + 3] = static_cast<std::uint8_t>(len);
+    EXPECT_FALSE(decode_message(bad, back)) << std::hex << len;
+  }
+  // An array count: lcmt_robot_state's num_joints (int8) at -1 and 127 with no bytes behind it.
+  backdrive_lcm::lcmt_robot_state st{};
+  st.num_joints = 2;
+  st.q = st.qd = st.tau_commanded = st.tau_controller = st.tau_measured = {0.0, 0.0};
+  std::vector<std::uint8_t> sb(static_cast<std::size_t>(st.getEncodedSize()));
+  ASSERT_GT(st.encode(sb.data(), 0, static_cast<int>(sb.size())), 0);
+  backdrive_lcm::lcmt_robot_state st_back{};
+  ASSERT_TRUE(decode_message(sb, st_back));
+  const std::size_t count_at = 8 + 8 + 8 + 8 + 8;  // fingerprint, utime, tick, time_s, period_s
+  ASSERT_EQ(sb[count_at], 2U);
+  for (std::uint8_t n : {std::uint8_t{0xFF}, std::uint8_t{0x7F}}) {
+    std::vector<std::uint8_t> bad(sb.begin(), sb.begin() + static_cast<std::ptrdiff_t>(count_at + 2));
+    bad[count_at] = n;
+    EXPECT_FALSE(decode_message(bad, st_back)) << int{n};
+  }
+  const std::string gen = slurp(std::filesystem::path(BACKDRIVE_BINARY_DIR) / "lcmtypes/include/backdrive_lcm/lcmt_config.hpp");
+  EXPECT_NE(gen.find("backdrive: lcm_gen_harden"), std::string::npos) << "the generated headers are not patched";
 }
 
 }  // namespace
