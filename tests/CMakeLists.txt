@@ -29,6 +29,13 @@ find_program(BACKDRIVE_IP ip PATHS /usr/sbin /sbin)
 find_program(BACKDRIVE_LCM_LOGGER lcm-logger)
 find_program(BACKDRIVE_XDOTOOL xdotool)
 add_custom_target(backdrive_unit_tests)
+# backdrive_thread_tests: the suites that run threads against each other (the
+# loop's real-time thread, the telemetry ring and publisher, the command
+# listener, the CAN device's loop): labelled `threads` too, and all the tsan
+# preset builds and runs (ThreadSanitizer; docs/reliability.md).
+add_custom_target(backdrive_thread_tests)
+set(BACKDRIVE_THREAD_SUITES test_loop_schedule test_loop_stats test_loop_commands test_loop_alloc
+    test_telemetry_publisher test_telemetry_commands test_canopen_loop test_faults_loop test_run_alloc)
 foreach(_tool backdrive-sysid)
   if(TARGET ${_tool})
     add_dependencies(backdrive_unit_tests ${_tool})
@@ -73,9 +80,14 @@ foreach(label unit sim vm perf)
       set_tests_properties(vm_${name} PROPERTIES LABELS vm TIMEOUT 300 RUN_SERIAL TRUE)
       continue()
     endif()
+    set(_labels ${label})
+    if(name IN_LIST BACKDRIVE_THREAD_SUITES)
+      list(APPEND _labels threads)
+      add_dependencies(backdrive_thread_tests ${name})
+    endif()
     gtest_discover_tests(${name}
       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-      PROPERTIES LABELS ${label} RUN_SERIAL ${_serial}
+      PROPERTIES LABELS "${_labels}" RUN_SERIAL ${_serial}
       DISCOVERY_TIMEOUT 60)
     if(label STREQUAL "unit")
       add_dependencies(backdrive_unit_tests ${name})

@@ -37,7 +37,7 @@ status=0
 for t in "${targets[@]}"; do
   out=build-fuzz/fuzz/$t crashes=build-fuzz/fuzz/crashes/$t
   mkdir -p "$out" "$crashes"
-  log=build-fuzz/fuzz/$t.log
+  log=build-fuzz/fuzz/$t-$(date +%Y%m%d-%H%M%S).log
   echo "== $t: $seconds s, $jobs job(s); log $log"
   set +e
   if [[ "$jobs" -gt 1 ]]; then
@@ -51,11 +51,13 @@ for t in "${targets[@]}"; do
   set -e
   [[ "$rc" -eq 0 ]] || status=1
   logs=("$log")
-  [[ "$jobs" -gt 1 ]] && logs=(fuzz-*.log)
+  if [[ "$jobs" -gt 1 ]]; then logs=(fuzz-*.log); fi
   execs=$(cat "${logs[@]}" 2>/dev/null | sed -n 's/^stat::number_of_executed_units: *//p' | awk '{s+=$1} END{print s+0}')
-  cov=$(cat "${logs[@]}" 2>/dev/null | grep -o 'cov: [0-9]*' | tail -1 | awk '{print $2}')
-  [[ "$jobs" -gt 1 ]] && mv fuzz-*.log "build-fuzz/fuzz/" 2>/dev/null || true
-  summary+=("$t: $execs inputs, coverage $cov edges, exit $rc$( [[ $rc -ne 0 ]] && echo " (crash: $crashes/)")")
+  cov=$(cat "${logs[@]}" 2>/dev/null | grep -o 'cov: [0-9]*' | tail -1 | awk '{print $2}' || true)
+  if [[ "$jobs" -gt 1 ]]; then mv fuzz-*.log "build-fuzz/fuzz/" 2>/dev/null || true; fi
+  line="$t: $execs inputs in $seconds s, coverage $cov edges, exit $rc"
+  if [[ "$rc" -ne 0 ]]; then line+=" (crash: $crashes/)"; fi
+  summary+=("$line")
 done
 printf '%s\n' "${summary[@]}"
 exit "$status"

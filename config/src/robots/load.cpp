@@ -57,7 +57,13 @@ RobotFile open_robot(const fs::path& yaml, const char* expected_type) {
 fs::path resolve(const RobotFile& r, const std::string& key) {
   const fs::path rel = r.robot.word(key);
   const fs::path p = rel.is_absolute() ? rel : r.dir / rel;
-  if (!fs::exists(p)) r.robot.fail(key, "file '" + p.string() + "' not found");
+  // The error_code form: a name the file system refuses (too long, a loop)
+  // is this file's error too, not a std::filesystem_error (found by
+  // tests/fuzz/fuzz_robot_yaml; its input is in the corpus).
+  std::error_code ec;
+  const bool there = fs::exists(p, ec);
+  if (ec) r.robot.fail(key, "file '" + p.string() + "': " + ec.message());
+  if (!there) r.robot.fail(key, "file '" + p.string() + "' not found");
   return p;
 }
 
@@ -644,13 +650,17 @@ fs::path find_robot_yaml(const std::string& name_or_path, const std::vector<fs::
       name_or_path.find('/') != std::string::npos ||
       (name_or_path.size() > 5 && name_or_path.substr(name_or_path.size() - 5) == ".yaml");
   if (is_path) {
-    if (!fs::exists(name_or_path)) throw ConfigError(name_or_path, "(file)", "cannot be opened");
+    std::error_code ec;
+    if (!fs::exists(name_or_path, ec)) {
+      throw ConfigError(name_or_path, "(file)", ec ? "cannot be opened: " + ec.message() : std::string("cannot be opened"));
+    }
     return name_or_path;
   }
   std::string searched;
   for (const auto& d : dirs) {
     const fs::path p = d / (name_or_path + ".yaml");
-    if (fs::exists(p)) return p;
+    std::error_code ec;
+    if (fs::exists(p, ec)) return p;
     searched += (searched.empty() ? "" : ", ") + d.string();
   }
   throw ConfigError(name_or_path + ".yaml", "robot",
