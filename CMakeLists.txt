@@ -28,7 +28,7 @@ include(cmake/BackdriveLcmTypes.cmake)
 # its own include folder and those of the layers below it, never one above, and
 # an OBJECT library of its sources compiled with exactly that view:
 #
-#   core (include/: Eigen only)
+#   core (include/, src/: Eigen only)
 #     <- config (config/: the YAML reader, the robot-file loaders; yaml-cpp)
 #       <- controllers (controllers/)   hal (hal/)   identification (identification/: Ceres)
 #         <- telemetry (telemetry/: records, ring, LCM publisher)
@@ -52,6 +52,18 @@ target_compile_definitions(backdrive_core INTERFACE
   $<BUILD_INTERFACE:$<$<CONFIG:Debug>:EIGEN_RUNTIME_NO_MALLOC>>)
 target_compile_features(backdrive_core INTERFACE cxx_std_20)
 backdrive_layer_headers(core ${PROJECT_SOURCE_DIR}/include DEPENDS backdrive_core)
+# The core's compiled sources (src/**/*.cpp: the robot models' functions),
+# against the core's view only (include/, Eigen), as backdrive_layer compiles a
+# layer's sources; they are part of libbackdrive. Before, those functions were
+# inline in the headers and every translation unit instantiated their Eigen code.
+file(GLOB_RECURSE _core_srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
+add_library(backdrive_core_objects OBJECT ${_core_srcs})
+target_link_libraries(backdrive_core_objects PRIVATE backdrive_core backdrive_warnings)
+# In a shared library GCC takes every exported function as interposable and
+# inlines none of them into another, even in its own file: pose() into
+# jacobian(), turn_by() into joint_trig_near(). The models' functions are not
+# meant to be replaced at load time, so let GCC inline them within each file.
+target_compile_options(backdrive_core_objects PRIVATE -fno-semantic-interposition)
 
 backdrive_layer(config DEPENDS backdrive_core HEADER_LIBS yaml-cpp PRIVATE_LIBS urdfdom::urdfdom_model)
 backdrive_layer(controllers DEPENDS backdrive_config)
@@ -77,6 +89,7 @@ backdrive_layer(runtime DEPENDS backdrive_controllers backdrive_hal backdrive_te
 
 # --- backdrive_lib: everything compiled once (libbackdrive.so), the layers' objects.
 add_library(backdrive_lib SHARED
+  $<TARGET_OBJECTS:backdrive_core_objects>
   $<TARGET_OBJECTS:backdrive_config_objects>
   $<TARGET_OBJECTS:backdrive_controllers_objects>
   $<TARGET_OBJECTS:backdrive_hal_objects>

@@ -17,7 +17,9 @@
 //
 // Specializations here: FiveBar (MIT-MANUS) and ManusVertical.
 // This header is included by robots.hpp and hal/sim/plant.hpp, so every
-// translation unit sees the same choice (no ODR trouble).
+// translation unit sees the same choice (no ODR trouble). ModelTerms<FiveBar>'s
+// member functions are defined in libbackdrive, in src/robots/five_bar.cpp
+// beside the closed forms they inline.
 
 #include "backdrive/robots/five_bar.hpp"
 #include "backdrive/robots/manus_vertical.hpp"
@@ -82,103 +84,36 @@ struct ModelTerms<FiveBar> {
     five_bar_detail::JointTrig trig;
     five_bar_detail::ParallelogramInertia inertia{};
   };
-  static Anchor anchor(const FiveBar& m, const Vector2& q) noexcept {
-    if (m.loop != FiveBarLoop::kParallelogram) return Anchor{five_bar_detail::JointTrig{q}};
-    return {five_bar_detail::joint_trig(m, q), five_bar_detail::parallelogram_inertia(m)};
-  }
+  static Anchor anchor(const FiveBar& m, const Vector2& q) noexcept;
   /// The anchor moved to q (near near's pose: the sin/cos turned, not recomputed).
-  static Anchor anchor(const FiveBar& m, const Vector2& q, const Anchor& near) noexcept {
-    if (m.loop != FiveBarLoop::kParallelogram) return Anchor{five_bar_detail::JointTrig{q}};
-    return {five_bar_detail::joint_trig_near(m, near.trig, q), near.inertia};
-  }
+  static Anchor anchor(const FiveBar& m, const Vector2& q, const Anchor& near) noexcept;
   /// kinematics(m, q), the parallelogram's sin/cos turned from the anchor's.
-  static HandleKinematics<2, 2> kinematics(const FiveBar& m, const Vector2& q, const Anchor& a) noexcept {
-    if (m.loop != FiveBarLoop::kParallelogram) return kinematics(m, q);
-    const five_bar_detail::JointTrig t = five_bar_detail::joint_trig_near(m, a.trig, q);
-    HandleKinematics<2, 2> k;
-    five_bar_detail::parallelogram_handle(m, t.c1, t.s1, t.c2, t.s2, &k.position, &k.jacobian);
-    return k;
-  }
+  static HandleKinematics<2, 2> kinematics(const FiveBar& m, const Vector2& q, const Anchor& a) noexcept;
   /// compute(m, q, q̇), the parallelogram's sin/cos turned from the anchor's.
-  static DynamicsTerms<2, 2> compute(const FiveBar& m, const Vector2& q, const Vector2& qd, const Anchor& a) noexcept {
-    if (m.loop != FiveBarLoop::kParallelogram) return compute(m, q, qd);
-    return parallelogram(m, five_bar_detail::parallelogram_terms(m, five_bar_detail::joint_trig_near(m, a.trig, q), a.inertia),
-                         qd);
-  }
+  static DynamicsTerms<2, 2> compute(const FiveBar& m, const Vector2& q, const Vector2& qd, const Anchor& a) noexcept;
 
   /// The sums of mass_matrix, coriolis_matrix·q̇ and gravity over the
   /// four links (000 eq. 2), from one pose and one point-kinematics pass per link.
-  static DynamicsTerms<2, 2> compute(const FiveBar& m, const Vector2& q, const Vector2& qd) noexcept {
-    if (m.loop == FiveBarLoop::kParallelogram) return parallelogram(m, q, qd);
-    namespace fb = five_bar_detail;
-    const fb::Pose p = fb::pose(m, q);
-    const Matrix2 a_dot = fb::dphi_dq_dot(m, p, qd);
-    const bool has_gravity = !m.gravity_world.isZero(0.0);
-    Matrix2 b = m.rotor_inertia.asDiagonal();
-    Matrix2 c = Matrix2::Zero();
-    Vector2 g = Vector2::Zero();
-    for (int link = 0; link < 4; ++link) {
-      const PlanarBody& bd = fb::body(m, link);
-      // jp and jpsi do not depend on q̇: the same as mass_matrix's (q̇ = 0) pass
-      const fb::PointKinematics k = fb::point_kinematics(m, p, link, bd.com, qd, a_dot);
-      accumulate(bd, k.jp, k.jpsi, k.jp_dot, k.jpsi_dot, m.gravity_world, has_gravity, b, c, g);
-    }
-    const fb::PointKinematics h = fb::point_kinematics(m, p, 2, m.handle, Vector2::Zero(), Matrix2::Zero());
-    return finish(b, c, g, qd, h.jp, h.position);
-  }
+  static DynamicsTerms<2, 2> compute(const FiveBar& m, const Vector2& q, const Vector2& qd) noexcept;
 
   /// forward_kinematics and jacobian from one pose.
-  static HandleKinematics<2, 2> kinematics(const FiveBar& m, const Vector2& q) noexcept {
-    if (m.loop == FiveBarLoop::kParallelogram) {
-      HandleKinematics<2, 2> k;
-      five_bar_detail::parallelogram_kinematics(m, q, &k.position, &k.jacobian);
-      return k;
-    }
-    namespace fb = five_bar_detail;
-    const fb::Pose p = fb::pose(m, q);
-    const fb::PointKinematics h = fb::point_kinematics(m, p, 2, m.handle, Vector2::Zero(), Matrix2::Zero());
-    return {h.position, h.jp};
-  }
+  static HandleKinematics<2, 2> kinematics(const FiveBar& m, const Vector2& q) noexcept;
 
  private:
   using RowVector2 = Eigen::Matrix<double, 1, 2>;
 
   static void accumulate(const PlanarBody& bd, const Matrix2& jp, const RowVector2& jpsi,
                          const Matrix2& jp_dot, const RowVector2& jpsi_dot, const Vector2& gravity_world,
-                         bool has_gravity, Matrix2& b, Matrix2& c, Vector2& g) noexcept {
-    b.noalias() += bd.mass * jp.transpose() * jp;
-    b.noalias() += bd.inertia_com * jpsi.transpose() * jpsi;
-    c.noalias() += bd.mass * jp.transpose() * jp_dot;
-    c.noalias() += bd.inertia_com * jpsi.transpose() * jpsi_dot;
-    if (has_gravity) g.noalias() -= bd.mass * jp.transpose() * gravity_world;
-  }
+                         bool has_gravity, Matrix2& b, Matrix2& c, Vector2& g) noexcept;
 
   static DynamicsTerms<2, 2> finish(const Matrix2& b, const Matrix2& c, const Vector2& g, const Vector2& qd,
-                                    const Matrix2& jacobian, const Vector2& position) noexcept {
-    DynamicsTerms<2, 2> t;
-    t.mass_matrix = b;
-    t.coriolis = c * qd;
-    t.gravity = g;
-    t.jacobian = jacobian;
-    t.position = position;
-    return t;
-  }
+                                    const Matrix2& jacobian, const Vector2& position) noexcept;
 
   /// The parallelogram (MIT-MANUS): five_bar_detail::parallelogram_terms, the
   /// closed forms of every term from one sin/cos pair per joint.
-  static DynamicsTerms<2, 2> parallelogram(const FiveBar& m, const Vector2& q, const Vector2& qd) noexcept {
-    return parallelogram(m, five_bar_detail::parallelogram_terms(m, q), qd);
-  }
+  static DynamicsTerms<2, 2> parallelogram(const FiveBar& m, const Vector2& q, const Vector2& qd) noexcept;
   static DynamicsTerms<2, 2> parallelogram(const FiveBar&, const five_bar_detail::ParallelogramTerms& p,
-                                           const Vector2& qd) noexcept {
-    DynamicsTerms<2, 2> t;
-    t.mass_matrix = p.mass_matrix;
-    t.coriolis << p.b12_prime * qd[1] * qd[1], -p.b12_prime * qd[0] * qd[0];
-    t.gravity = p.gravity;
-    t.jacobian = p.jacobian;
-    t.position = p.position;
-    return t;
-  }
+                                           const Vector2& qd) noexcept;
 };
 
 template <>

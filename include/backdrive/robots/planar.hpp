@@ -1,6 +1,8 @@
 #pragma once
 // Planar geometry shared by the planar models: unit vectors, the 90° rotation,
 // circle intersection with an explicit branch, rigid-body inertia in the plane.
+// The one-liners stay inline; wrap_near and intersect_circles are defined in
+// src/robots/planar.cpp (libbackdrive).
 
 #include "backdrive/types.hpp"
 
@@ -40,12 +42,7 @@ inline Vector2 rotate(double angle, const Vector2& v) noexcept {
 }
 
 /// Wrap an angle into (centre − π, centre + π].
-inline double wrap_near(double angle, double centre) noexcept {
-  constexpr double kTwoPi = 2.0 * std::numbers::pi;
-  double d = std::remainder(angle - centre, kTwoPi);  // in [−π, π]
-  if (d <= -std::numbers::pi) d += kTwoPi;
-  return centre + d;
-}
+double wrap_near(double angle, double centre) noexcept;
 
 struct CircleIntersection {
   Vector2 point = Vector2::Zero();
@@ -55,25 +52,8 @@ struct CircleIntersection {
 /// The point X with |X − a| = ra and |X − b| = rb on the side `side` (+1: left of
 /// the directed line a→b, −1: right). When the circles do not meet the height is
 /// clamped to zero (X on the line a–b): finite, flagged not ok.
-inline CircleIntersection intersect_circles(const Vector2& a, double ra, const Vector2& b,
-                                            double rb, int side) noexcept {
-  CircleIntersection out;
-  const Vector2 ab = b - a;
-  const double d = ab.norm();
-  if (!(d > 1e-12)) {  // coincident centres: no unique intersection
-    out.point = a + Vector2(ra, 0.0);
-    out.ok = false;
-    return out;
-  }
-  const Vector2 u = ab / d;
-  const double along = (ra * ra - rb * rb + d * d) / (2.0 * d);
-  const double h2 = ra * ra - along * along;
-  out.ok = h2 >= 0.0;
-  const double h = out.ok ? std::sqrt(h2) : 0.0;
-  const double along_clamped = out.ok ? along : std::clamp(along, -ra, ra);
-  out.point = a + along_clamped * u + (side >= 0 ? 1.0 : -1.0) * h * perp(u);
-  return out;
-}
+CircleIntersection intersect_circles(const Vector2& a, double ra, const Vector2& b,
+                                     double rb, int side) noexcept;
 
 }  // namespace planar
 }  // namespace backdrive::robots
