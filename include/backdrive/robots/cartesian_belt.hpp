@@ -13,7 +13,8 @@
 //
 // I_m,i is the rotary inertia on module i's drive shafts (004: I_m1 = I_m + 6 I_p,
 // the motor plus six pulleys). Friction is viscous (f_v = 1.53 N·s/m) plus an
-// optional smooth Coulomb term.
+// optional smooth Coulomb term. The functions are defined in
+// src/robots/cartesian_belt.cpp (libbackdrive).
 
 #include "backdrive/robots/friction.hpp"
 #include "backdrive/robots/model.hpp"
@@ -46,43 +47,17 @@ struct CartesianBelt {
   }
 };
 
-inline Vector2 forward_kinematics(const CartesianBelt& m, const Vector2& q) noexcept {
-  return m.origin + q;
-}
+Vector2 forward_kinematics(const CartesianBelt& m, const Vector2& q) noexcept;
 /// d for the handle position x; not ok (d clamped) outside the workspace square.
-inline IkResult<2> inverse_kinematics(const CartesianBelt& m, const Vector2& x) noexcept {
-  IkResult<2> r;
-  const Vector2 xc = x.cwiseMax(m.workspace_min).cwiseMin(m.workspace_max);
-  r.q = xc - m.origin;
-  r.ok = xc == x;
-  return r;
-}
-inline Matrix2 jacobian(const CartesianBelt&, const Vector2&) noexcept {
-  return Matrix2::Identity();
-}
-inline Matrix2 jacobian_dot(const CartesianBelt&, const Vector2&, const Vector2&) noexcept {
-  return Matrix2::Zero();
-}
-inline Matrix2 mass_matrix(const CartesianBelt& m, const Vector2&) noexcept {
-  return m.effective_mass().asDiagonal();
-}
-inline Matrix2 coriolis_matrix(const CartesianBelt&, const Vector2&, const Vector2&) noexcept {
-  return Matrix2::Zero();
-}
-inline Vector2 coriolis(const CartesianBelt&, const Vector2&, const Vector2&) noexcept {
-  return Vector2::Zero();
-}
-inline Vector2 gravity(const CartesianBelt& m, const Vector2&) noexcept {
-  return -m.translating_mass.cwiseProduct(m.gravity_world);
-}
-inline double potential_energy(const CartesianBelt& m, const Vector2& q) noexcept {
-  return -m.translating_mass.cwiseProduct(m.gravity_world).dot(forward_kinematics(m, q));
-}
-inline Vector2 friction(const CartesianBelt& m, const Vector2& q, const Vector2& qd) noexcept {
-  return {m.joint_friction[0].force(q[0], qd[0]), m.joint_friction[1].force(q[1], qd[1])};
-}
-inline SingularityInfo singularity(const CartesianBelt&, const Vector2&) noexcept {
-  return {false, 1.0};
-}
+IkResult<2> inverse_kinematics(const CartesianBelt& m, const Vector2& x) noexcept;
+Matrix2 jacobian(const CartesianBelt&, const Vector2&) noexcept;
+Matrix2 jacobian_dot(const CartesianBelt&, const Vector2&, const Vector2&) noexcept;
+Matrix2 mass_matrix(const CartesianBelt& m, const Vector2&) noexcept;
+Matrix2 coriolis_matrix(const CartesianBelt&, const Vector2&, const Vector2&) noexcept;
+Vector2 coriolis(const CartesianBelt&, const Vector2&, const Vector2&) noexcept;
+Vector2 gravity(const CartesianBelt& m, const Vector2&) noexcept;
+double potential_energy(const CartesianBelt& m, const Vector2& q) noexcept;
+Vector2 friction(const CartesianBelt& m, const Vector2& q, const Vector2& qd) noexcept;
+SingularityInfo singularity(const CartesianBelt&, const Vector2&) noexcept;
 
 }  // namespace backdrive::robots

@@ -17,9 +17,10 @@
 //
 // Specializations here: FiveBar (MIT-MANUS) and ManusVertical.
 // This header is included by robots.hpp and hal/sim/plant.hpp, so every
-// translation unit sees the same choice (no ODR trouble). ModelTerms<FiveBar>'s
-// member functions are defined in libbackdrive, in src/robots/five_bar.cpp
-// beside the closed forms they inline.
+// translation unit sees the same choice (no ODR trouble). The specializations'
+// member functions are defined in libbackdrive, beside the functions they use:
+// src/robots/five_bar.cpp (ModelTerms<FiveBar>, which inlines the closed forms
+// there) and src/robots/manus_vertical.cpp (ModelTerms<ManusVertical>).
 
 #include "backdrive/robots/five_bar.hpp"
 #include "backdrive/robots/manus_vertical.hpp"
@@ -118,31 +119,8 @@ struct ModelTerms<FiveBar> {
 
 template <>
 struct ModelTerms<ManusVertical> {
-  static DynamicsTerms<3, 3> compute(const ManusVertical& m, const Vector3& q, const Vector3& qd) noexcept {
-    const Vector2 qp = q.head<2>(), qdp = qd.head<2>();
-    const Vector1 qz = q.tail<1>(), qdz = qd.tail<1>();
-    const DynamicsTerms<2, 2> p = ModelTerms<FiveBar>::compute(m.planar, qp, qdp);
-    DynamicsTerms<3, 3> t;
-    t.mass_matrix.setZero();
-    t.mass_matrix.topLeftCorner<2, 2>() = p.mass_matrix;
-    t.mass_matrix(2, 2) = mass_matrix(m.vertical, qz)(0, 0);
-    t.coriolis << p.coriolis, coriolis(m.vertical, qz, qdz)(0);
-    t.gravity << p.gravity, gravity(m.vertical, qz)(0);
-    t.jacobian.setZero();
-    t.jacobian.topLeftCorner<2, 2>() = p.jacobian;
-    t.jacobian(2, 2) = jacobian(m.vertical, qz)(0, 0);
-    t.position << p.position, forward_kinematics(m.vertical, qz)(0);
-    return t;
-  }
-  static HandleKinematics<3, 3> kinematics(const ManusVertical& m, const Vector3& q) noexcept {
-    const Vector1 qz = q.tail<1>();
-    const HandleKinematics<2, 2> p = ModelTerms<FiveBar>::kinematics(m.planar, q.head<2>());
-    HandleKinematics<3, 3> k;
-    k.position << p.position, forward_kinematics(m.vertical, qz)(0);
-    k.jacobian.topLeftCorner<2, 2>() = p.jacobian;
-    k.jacobian(2, 2) = jacobian(m.vertical, qz)(0, 0);
-    return k;
-  }
+  static DynamicsTerms<3, 3> compute(const ManusVertical& m, const Vector3& q, const Vector3& qd) noexcept;
+  static HandleKinematics<3, 3> kinematics(const ManusVertical& m, const Vector3& q) noexcept;
 };
 
 }  // namespace backdrive::robots
