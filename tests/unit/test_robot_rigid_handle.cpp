@@ -68,10 +68,10 @@ TEST(RigidHandle, JacobianMapsTheRotationVectorRateToTheWorldAngularVelocity) {
   const Vector3 axis = Vector3(1, 2, -2).normalized();
   for (double th : {0.9e-2, 0.5e-2, 2e-3}) {
     const Vector3 r = th * axis;
-    const Matrix3 k = rh::hat<double>(r);
+    const Matrix3 k = rh::hat(r);
     const Matrix3 closed =
         Matrix3::Identity() - (1.0 - std::cos(th)) / (th * th) * k + (th - std::sin(th)) / (th * th * th) * k * k;
-    EXPECT_LT((rh::right_jacobian<double>(r) - closed).norm(), 1e-11) << th;  // the closed form's own rounding
+    EXPECT_LT((rh::right_jacobian(r) - closed).norm(), 1e-11) << th;  // the closed form's own rounding
   }
   EXPECT_LT((rh::rotation_vector(rh::rotation(Vector3(1.2 * axis))) - 1.2 * axis).norm(), 1e-12);
 }
